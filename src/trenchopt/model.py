@@ -1,0 +1,160 @@
+"""The physics composed into every named output of one operating point (``evaluate``), and the
+validated public entry point ``analyze``.
+
+``evaluate`` is pure and runs unchanged on floats, numpy arrays and CasADi symbols: the sizing
+problem calls it with symbols. ``analyze`` checks the inputs a user wrote, then evaluates on floats.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from .errors import InputError
+from .physics import cutting_laws, forces, power, resistance, traction
+from .physics import kinematics as kin
+from .physics.backend import scalar
+from .quantities import INPUTS, OUTPUTS
+from .units import parse_value
+
+DEFAULTS = {"g": traction.G_STANDARD, "rho_water": 1025.0, "A_theta": 0.0, "A_R": 0.0}
+
+COMMON = ("R", "B", "m", "n", "d", "U", "f", "r", "mu", "rho_rock", "C_T", "C_D", "h_ct", "w_ct",
+          "P_aux", "L_track", "c_front", "X1", "g", "rho_water", "A_theta", "A_R")
+LOADS = {
+    "direct": ("W", "B_T", "W_v", "B_v", "W_r", "B_r"),
+    "mass_model": ("mass", "M_v0", "rho_r_eq", "beta_v", "beta_r", "rho_ballast"),
+}
+FORCE_CONSTANTS = {"given": ("k_theta", "K"), "specific_energy": ("e_c", "K")}
+
+
+def tool_constants(p: Mapping[str, Any], law: str):
+    """(k_theta, k_R) under the study's cutting law."""
+    if law == "specific_energy":
+        k_theta = cutting_laws.k_theta_from_specific_energy(p["e_c"], p["B"], p["m"], p["r"])
+    else:
+        k_theta = p["k_theta"]
+    return k_theta, cutting_laws.radial_constant(k_theta, p["K"])
+
+
+def loads(p: Mapping[str, Any], mode: str) -> dict[str, Any]:
+    """Weights and buoyancies: given directly, or from the mass model of sizing.md."""
+    if mode == "direct":
+        return {k: p[k] for k in LOADS["direct"]}
+    M_r = traction.drum_mass(p["rho_r_eq"], p["R"], p["B"])
+    M_b = p["mass"] - p["M_v0"] - M_r
+    beta_b = p["rho_water"] / p["rho_ballast"]
+    W, B_T, W_v, B_v, W_r, B_r = traction.system_loads(
+        p["M_v0"], M_r, M_b, p["beta_v"], p["beta_r"], beta_b, p["g"])
+    return dict(W=W, B_T=B_T, W_v=W_v, B_v=B_v, W_r=W_r, B_r=B_r, M_r=M_r, M_b=M_b, mass=p["mass"])
+
+
+def evaluate(p: Mapping[str, Any], law: str = "given", load_mode: str = "direct") -> dict[str, Any]:
+    """Every output of OUTPUTS for inputs `p` (SI; floats, arrays or CasADi symbols)."""
+    R, B, m, n, d, U, f, r = (p[k] for k in ("R", "B", "m", "n", "d", "U", "f", "r"))
+    o: dict[str, Any] = {}
+    x = o["d_over_R"] = kin.depth_ratio(d, R)
+    theta_m = o["theta_m"] = kin.exit_angle(x)
+    u_t = o["u_t"] = kin.tip_speed(R, f)
+    l_max = o["l_max"] = kin.max_chip_depth(x, U, f, n)
+    o["N_a"] = kin.cutters_in_work(m, n, theta_m)
+    s = o["s"] = kin.lateral_spacing(B, m)
+    S = o["S"] = kin.circumferential_spacing(R, n)
+    o["s_over_l_max"] = s / l_max
+    k_theta, k_R = o["k_theta"], o["k_R"] = tool_constants(p, law)
+
+    F_prop = forces.proportional_cutting_force(m, k_theta, U, d, r, u_t)
+    F_t = o["F_t"] = forces.net_cutting_force(m, n, k_theta, U, d, r, u_t, theta_m, p["A_theta"])
+    T = o["T"] = forces.drum_torque(F_t, R)
+    f_theta_max, o["f_R_max"] = forces.max_tool_forces(k_theta, k_R, l_max, r, p["A_theta"], p["A_R"])
+    o["f_theta_max"] = f_theta_max
+    o["T_peak_bound"] = T + R * f_theta_max
+    o["H_over_F_t"], o["V_over_F_t"] = forces.axle_force_ratios(x, p["K"])
+    H, V = o["H"], o["V"] = forces.axle_forces(F_prop, x, p["K"], m, n, p["A_theta"], p["A_R"])
+
+    vdot = o["vdot"] = power.excavation_rate(U, B, d)
+    F_F = o["F_F"] = resistance.face_friction(p["mu"], p["rho_rock"], vdot, u_t)
+    F_W = o["F_W"] = resistance.tool_drag(p["C_D"], p["h_ct"], p["w_ct"], p["rho_water"], u_t)
+    o["tau_w"] = resistance.wall_shear(p["C_D"], p["h_ct"], S, p["rho_water"], u_t)
+    P_r = o["P_r"] = power.cutting_power(F_t, u_t)
+    P_H = o["P_H"] = power.thrust_power(H, U)
+    P_L = o["P_L"] = power.loss_power(F_F, F_W, m, n, u_t, p["P_aux"])
+    o["P_A"] = power.acceleration_power(p["rho_rock"], vdot, u_t)
+    o["P_T"] = power.total_power(P_r, P_H, P_L)
+    o["E_s"] = power.specific_energy(P_r + P_H, vdot)
+    o["E_sT"] = power.specific_energy(o["P_T"], vdot)
+    o["Q"] = power.power_density(P_r, R, theta_m, B)
+    o["Q_N"] = power.nominal_power_density(P_r, R, B)
+
+    o.update(loads(p, load_mode))
+    W, B_T = o["W"], o["B_T"]
+    N = o["N"] = traction.normal_load(W, B_T, V)
+    o["D_p"] = traction.drawbar_pull(p["C_T"], W, B_T, V)
+    o["W_min"] = traction.least_weight(H, V, B_T, p["C_T"])
+    o["F_t_max"] = traction.largest_cutting_force(p["C_T"], W, B_T, o["H_over_F_t"], o["V_over_F_t"])
+    X1 = o["X1"] = p["X1"]
+    X2 = o["X2"] = traction.drum_axle_offset(p["L_track"], p["c_front"], R)
+    X3 = o["X3"] = traction.thrust_height(R, d)
+    M_p = o["M_p"] = traction.pitching_moment(o["W_v"], o["B_v"], o["W_r"], o["B_r"], V, H, X1, X2, X3)
+    o["e"] = traction.load_eccentricity(M_p, N)
+    return o
+
+
+def cutting_law(names) -> str:
+    """The cutting law a set of input names implies: e_c means ``specific_energy``."""
+    return "specific_energy" if "e_c" in names else "given"
+
+
+def load_mode(names) -> str:
+    """``mass_model`` when any of its inputs is given, else ``direct``."""
+    return "mass_model" if any(k in names for k in LOADS["mass_model"]) else "direct"
+
+
+def _checked(values: Mapping[str, Any]) -> tuple[dict[str, float], str, str]:
+    unknown = [k for k in values if k not in INPUTS and k != "law"]
+    if unknown:
+        raise InputError(f"{unknown[0]}: unknown input (known: {', '.join(INPUTS)})")
+    p = {k: parse_value(k, v) for k, v in values.items() if k != "law"}
+    law = values.get("law") or cutting_law(p)
+    if law not in cutting_laws.LAWS:
+        raise InputError(f"law={law!r}: unknown cutting law (valid: {', '.join(cutting_laws.LAWS)})")
+    if law == "given" and "k_R" in p:  # k_R with K, or k_R with k_theta
+        if "k_theta" in p and "K" not in p:
+            p["K"] = p["k_R"] / p["k_theta"]
+        elif "K" in p and "k_theta" not in p:
+            p["k_theta"] = p["k_R"] / p["K"] if p["K"] > 0 else math.nan
+        p.pop("k_R")
+    for k, v in DEFAULTS.items():
+        p.setdefault(k, v)
+    mode = load_mode(p)
+    required = COMMON + FORCE_CONSTANTS[law] + LOADS[mode]
+    missing = [k for k in required if k not in p]
+    if missing:
+        raise InputError(f"{missing[0]}: missing input ({INPUTS[missing[0]].label}); "
+                         f"needed for law={law}, loads={mode}: {', '.join(missing)}")
+    extra = [k for k in p if k not in required]
+    if extra:
+        raise InputError(f"{extra[0]}: not an input of law={law}, loads={mode}")
+    for k, v in p.items():
+        q = INPUTS[k]
+        if not q.contains(v):
+            raise InputError(f"{k}={v:g}: out of range, valid is {q.range_text()}")
+    if p["d"] > 2.0 * p["R"]:
+        raise InputError(f"d={p['d']:g}: out of range, valid is 0 < d <= 2R = {2 * p['R']:g} [m]")
+    if mode == "mass_model":
+        M_r = traction.drum_mass(p["rho_r_eq"], p["R"], p["B"])
+        if p["mass"] < p["M_v0"] + M_r:
+            raise InputError(f"mass={p['mass']:g}: out of range, valid is mass >= M_v0 + M_r = "
+                             f"{p['M_v0'] + M_r:g} [kg] (ballast >= 0)")
+    return p, law, mode
+
+
+def analyze(inputs: Mapping[str, Any]) -> dict[str, float]:
+    """Every named output (SI, canonical names) of one operating point.
+
+    `inputs` uses model.md's names; values are SI floats or strings with units ("60rpm").
+    Defaults only for g, rho_water and the intercepts; any other missing input is an InputError.
+    """
+    p, law, mode = _checked(inputs)
+    out = evaluate(p, law, mode)
+    return {k: float(scalar(v)) for k, v in out.items() if k in OUTPUTS}
