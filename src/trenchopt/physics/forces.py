@@ -26,12 +26,14 @@ def _h(x):
     finite (the closed form's gradient there is inf - inf).
     """
     y = bk.fmax(2.0 - x, 0.0)
-    xm = bk.fmin(bk.fmax(x, _SERIES_BAND), 2.0 - _SERIES_BAND)  # keeps every branch finite
+    # clamps keep the unused branches finite; they sit inside the other branch so that they
+    # never touch the derivative of the branch selected
+    xm = bk.fmin(bk.fmax(x, 0.5 * _SERIES_BAND), 2.0 - 0.5 * _SERIES_BAND)
     t = exit_angle(xm)
     closed = (t - sin_exit_angle(xm) * (1.0 - xm)) / (2.0 * xm)
-    xs = bk.fmin(x, _SERIES_BAND)
+    xs = bk.fmin(x, 2.0 * _SERIES_BAND)
     near_entry = bk.sqrt(2.0 * xs) * _series_P(xs)
-    ys = bk.fmin(y, _SERIES_BAND)
+    ys = bk.fmin(y, 2.0 * _SERIES_BAND)
     near_slot = (bk.pi - 2.0 * 2.0**0.5 * ys**1.5 * _series_P(ys)) / (2.0 * x)
     return bk.where(x < _SERIES_BAND, near_entry, bk.where(y < _SERIES_BAND, near_slot, closed))
 

@@ -1,0 +1,1 @@
+"""Reports: text tables, plots and documents. Reads results; never solves anything."""

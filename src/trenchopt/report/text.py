@@ -1,0 +1,33 @@
+"""Plain-text tables of named quantities in engineering units (the CLI's and reports' table)."""
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from ..quantities import quantity
+from ..units import to_display
+
+# Quantities also shown in a second unit (the paper's PS, kWh/m^3 for energy per volume).
+SECOND_UNITS = {"P_r": "PS", "P_H": "PS", "P_T": "PS", "E_s": "kWh/m^3", "E_sT": "kWh/m^3"}
+
+
+def display_rows(values: Mapping[str, float]) -> list[tuple[str, str, str, str]]:
+    """(name, value, unit, label) rows in display units; a second unit appended where customary."""
+    rows = []
+    for name, value in values.items():
+        q = quantity(name)
+        shown = f"{to_display(name, value):.6g}"
+        if name in SECOND_UNITS:
+            shown += f" ({to_display(name, value, SECOND_UNITS[name]):.5g} {SECOND_UNITS[name]})"
+        rows.append((name, shown, q.display_unit, q.label))
+    return rows
+
+
+def format_table(rows, headers=None) -> str:
+    """Left-aligned columns, a rule under the headers."""
+    rows = [tuple(str(c) for c in r) for r in rows]
+    allrows = ([tuple(headers)] if headers else []) + rows
+    widths = [max(len(r[i]) for r in allrows) for i in range(len(allrows[0]))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in allrows]
+    if headers:
+        lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
