@@ -147,8 +147,29 @@ OUTPUTS: dict[str, Quantity] = {q.name: q for q in [
 ]}
 
 
+# Design variables that are not model inputs, and the limits of sizing.md's constraints.
+SIZING: dict[str, Quantity] = {q.name: q for q in [
+    _q("T_act", "N*m", "rated drum drive torque", "kN*m", **NONNEG),
+    _q("V_down_max", "N", "largest down thrust (boom/actuator capacity)", "kN", **NONNEG),
+    _q("V_up_max", "N", "largest upward pull (depth limiter)", "kN", **NONNEG),
+    _q("e_max_ratio", "", "largest track-load eccentricity as a fraction of L_track", **POSITIVE),
+    _q("E_s_max", "Pa", "largest process specific energy", "MJ/m^3", **POSITIVE),
+    _q("P_max", "W", "installed power", "kW", **POSITIVE),
+    _q("u_t_max", "m/s", "largest tip speed", **POSITIVE),
+    _q("f_rating", "N", "cutter force rating", "kN", **POSITIVE),
+    _q("h", "m", "effective tool length (largest chip depth)", "mm", **POSITIVE),
+    _q("s_min_ratio", "", "least spacing/penetration ratio s/l_max", **POSITIVE),
+    _q("s_max_ratio", "", "largest spacing/penetration ratio s/l_max", **POSITIVE),
+    _q("vdot_required", "m^3/s", "required excavation rate", "m^3/h", **POSITIVE),
+    _q("B_min", "m", "trench width (least drum width)", "mm", **POSITIVE),
+    _q("N_a_min", "", "least number of cutters in the work", **NONNEG),
+    _q("M_b_max", "kg", "largest ballast mass", "t", **NONNEG),
+]}
+
+
 def quantity(name: str) -> Quantity:
-    """The registered quantity of that name (inputs first)."""
-    if name in INPUTS:
-        return INPUTS[name]
-    return OUTPUTS[name]
+    """The registered quantity of that name (inputs, then sizing quantities, then outputs)."""
+    for table in (INPUTS, SIZING, OUTPUTS):
+        if name in table:
+            return table[name]
+    raise KeyError(name)

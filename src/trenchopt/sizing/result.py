@@ -1,0 +1,144 @@
+"""The result of a sizing: a value object with the design, every model output, the constraint
+table (value, limit, margin, multiplier, elasticity) and the solver's account.
+
+Printed like a GPkit solution: sections, most sensitive constraints first. ``to_dict`` and
+``to_json`` give plain data, ``to_frame`` a pandas DataFrame (pandas is imported on call).
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+
+from ..quantities import quantity
+from ..report.text import display_rows, format_table
+from ..units import to_display
+
+
+@dataclass(frozen=True)
+class ConstraintResult:
+    name: str
+    quantity: str  # what value and limit measure
+    sense: str
+    value: float  # SI
+    limit: float  # SI
+    margin: float  # signed, >= 0 when satisfied, SI
+    rel_margin: float  # margin / |limit|
+    active: bool
+    multiplier: float  # d(objective)/d(limit) in objective units per limit unit, >= 0
+    elasticity: float  # d ln(objective) / d ln(limit parameter); nan where there is none
+    limit_param: str | None
+    meaning: str
+
+
+@dataclass(frozen=True)
+class Relaxation:
+    """What an infeasible study needs: the least violation of one constraint, and its cure."""
+
+    name: str
+    violation: float  # SI, in the constraint's quantity
+    limit_param: str | None
+    needed: float  # the limit parameter's value that would admit it (nan if none)
+    hint: str
+
+
+@dataclass(frozen=True)
+class SizingResult:
+    study: str
+    study_hash: str
+    law: str
+    objective: tuple[str, ...]
+    status: str  # "optimal", "infeasible", "solver_failure"
+    success: bool
+    objective_values: dict[str, float]
+    design: dict[str, float]  # the free variables, SI
+    outputs: dict[str, float]  # every model output and input, SI
+    constraints: tuple[ConstraintResult, ...]
+    solver: dict  # method, solves, nodes, iterations, wall_time, build_time, ipopt statuses
+    diagnosis: tuple[Relaxation, ...] = ()
+    sensitivities: dict = field(default_factory=dict)  # parameter -> d ln obj / d ln parameter
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    # -- data ------------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return _finite(asdict(self))
+
+    def to_json(self, indent: int = 2) -> str:
+        return json.dumps(self.to_dict(), indent=indent)
+
+    def to_frame(self):
+        """The constraint table as a DataFrame, one row per constraint."""
+        import pandas as pd
+
+        return pd.DataFrame([asdict(c) for c in self.constraints]).set_index("name")
+
+    def constraint(self, name: str) -> ConstraintResult:
+        for c in self.constraints:
+            if c.name == name:
+                return c
+        raise KeyError(name)
+
+    @property
+    def active(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.constraints if c.active)
+
+    def by_sensitivity(self) -> list[ConstraintResult]:
+        """Constraints with the largest |elasticity| (then multiplier) first, then the tightest."""
+        def key(c):
+            e = abs(c.elasticity) if math.isfinite(c.elasticity) else 0.0
+            return (-e, -abs(c.multiplier) if c.active else 0.0, c.rel_margin)
+        return sorted(self.constraints, key=key)
+
+    # -- text ------------------------------------------------------------------------------
+    def __str__(self) -> str:
+        parts = [f"{self.study}: {self.status} ({self.law} law)"]
+        if self.objective_values:
+            parts += ["", "Objective (lexicographic)" if len(self.objective) > 1 else "Objective",
+                      format_table([(k, f"{_shown(k, v)}", _unit(k)) for k, v in self.objective_values.items()])]
+        if self.design:
+            parts += ["", "Design", format_table(display_rows(self.design), headers=("name", "value", "unit", "quantity"))]
+        if self.diagnosis:
+            parts += ["", "No design meets the requirement. Least relaxation that would:",
+                      *(f"  {r.hint}" for r in self.diagnosis)]
+        if self.constraints:
+            rows = [(c.name, "*" if c.active else "", _fmt_elasticity(c.elasticity),
+                     f"{to_display(c.quantity, c.value):.5g}", c.sense, f"{to_display(c.quantity, c.limit):.5g}",
+                     quantity(c.quantity).display_unit, f"{100 * c.rel_margin:.3g}%")
+                    for c in self.by_sensitivity()]
+            parts += ["", "Constraints, most sensitive first (* active; elasticity d ln obj / d ln limit)",
+                      format_table(rows, headers=("constraint", "", "elasticity", "value", "", "limit", "unit",
+                                                  "margin"))]
+        if self.sensitivities:
+            rows = [(k, f"{v:+.3g}", quantity(k).label) for k, v in self.sensitivities.items() if abs(v) > 1e-6]
+            parts += ["", "Parameter sensitivities (d ln obj / d ln parameter)",
+                      format_table(rows[:12], headers=("parameter", "elasticity", "quantity"))]
+        s = self.solver
+        parts += ["", f"Solver: {s.get('method')}, {s.get('solves')} Ipopt solves, {s.get('nodes')} nodes, "
+                      f"{s.get('iterations')} iterations, {1000 * s.get('wall_time', 0.0):.0f} ms"
+                      f" (build {1000 * s.get('build_time', 0.0):.0f} ms)"]
+        parts += [f"Note: {n}" for n in self.notes]
+        return "\n".join(parts)
+
+
+def _shown(name: str, value: float) -> str:
+    base = name.lstrip("-")
+    return f"{to_display(base, abs(value) if name.startswith('-') else value):.6g}"
+
+
+def _unit(name: str) -> str:
+    return quantity(name.lstrip("-")).display_unit
+
+
+def _fmt_elasticity(e: float) -> str:
+    return "" if not math.isfinite(e) else f"{e:+.3g}"
+
+
+def _finite(obj):
+    """JSON has no nan/inf: write them as None."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj

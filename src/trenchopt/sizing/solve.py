@@ -1,0 +1,136 @@
+"""Sizing a study: the lexicographic, exact-integer optimum, its constraint table and
+sensitivities; and ``check``, which evaluates a given design against the same constraints.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from ..errors import InputError
+from ..model import evaluate
+from ..study import Study
+from .constraints import GROUPS, Row
+from .integer import IntegerOptimum, branch_and_bound, enumerate_integers
+from .problem import NLPSolution, SizingProblem
+from .relax import diagnose
+from .result import ConstraintResult, SizingResult
+
+METHODS = {"branch_and_bound": branch_and_bound, "enumerate": enumerate_integers}
+# A later lexicographic stage keeps the earlier objectives within this of their optimum.
+LEXICOGRAPHIC_RTOL = 1e-6
+ACTIVE_TOL = 1e-5  # a row within this (scaled) of its limit is active
+SENSITIVE = 1e-4  # ... and so is a row whose elasticity exceeds this
+
+
+def optimize(study: Study, method: str = "branch_and_bound", problem: SizingProblem | None = None) -> SizingResult:
+    """The least-`study.objective` integer design (lexicographic over its objectives)."""
+    if method not in METHODS:
+        raise InputError(f"method={method!r}: valid are {', '.join(METHODS)}")
+    problem = problem or SizingProblem(study)
+    search = METHODS[method]
+    eps: dict[str, float] = {}
+    stages: list[IntegerOptimum] = []
+    start = None
+    for k, name in enumerate(study.objective):
+        stage = search(problem, {name: 1.0}, eps=dict(eps) or None, start=start)
+        stages.append(stage)
+        if stage.solution is None:
+            break
+        value = stage.solution.f * problem.objective_scale[problem.objectives.index(name)]
+        eps[name] = value + LEXICOGRAPHIC_RTOL * max(abs(value), 1e-12)
+        start = stage.solution
+    solver = _solver_stats(problem, method, stages)
+    if stages[0].solution is None:
+        return diagnose(problem, study, method, solver, stages[0])
+    notes = []
+    final_stage = stages[-1] if stages[-1].solution is not None else stages[-2]
+    if stages[-1].solution is None:
+        notes.append(f"stage '{study.objective[len(stages) - 1]}' failed "
+                     f"({dict(stages[-1].statuses)}); the result is the previous stage's optimum")
+    final, integers = final_stage.solution, final_stage.integers
+    primary_name = study.objective[0]
+    primary = problem.solve({primary_name: 1.0}, fixed=integers, start=final)
+    solver["solves"] += 1
+    if not primary.success:
+        primary = stages[0].solution
+        notes.append("multipliers from the first stage's integer choice")
+    return _result(problem, study, final, primary, solver, notes)
+
+
+def _solver_stats(problem: SizingProblem, method: str, stages: Sequence[IntegerOptimum]) -> dict:
+    statuses: dict[str, int] = {}
+    for s in stages:
+        for k, v in s.statuses.items():
+            statuses[k] = statuses.get(k, 0) + v
+    return {"method": method, "solves": sum(s.solves for s in stages), "nodes": sum(s.nodes for s in stages),
+            "iterations": sum(s.iterations for s in stages), "wall_time": sum(s.wall_time for s in stages),
+            "build_time": problem.build_time, "statuses": statuses}
+
+
+def _result(problem: SizingProblem, study: Study, final: NLPSolution, primary: NLPSolution, solver: dict,
+            notes: list[str]) -> SizingResult:
+    outputs = problem.design(final.z)
+    values, limits = problem.row_table(final.z)
+    primary_name = study.objective[0]
+    k0 = problem.objectives.index(primary_name)
+    J0 = primary.f * problem.objective_scale[k0]
+    lam = primary.lam_g[: problem.n_rows]
+    multipliers = lam * problem.objective_scale[k0] / problem.row_scale
+    dJ_dp = problem.parameter_gradient(primary, {primary_name: 1.0}) * problem.objective_scale[k0]
+    p = problem.p0
+    elasticity_of = {name: float(dJ_dp[i] * p[i] / J0) if J0 != 0 else math.nan
+                     for i, name in enumerate(problem.param_names)}
+    rows = constraint_table(problem.rows, values, limits, problem.row_scale, multipliers,
+                            [elasticity_of.get(r.limit_param, math.nan) for r in problem.rows])
+    objective_values = {k: outputs[k.lstrip("-")] * (-1 if k.startswith("-") else 1) for k in study.objective}
+    return SizingResult(
+        study=study.name, study_hash=study.hash, law=study.law, objective=study.objective, status="optimal",
+        success=True, objective_values=objective_values,
+        design={k: outputs[k] for k in problem.var_names}, outputs=outputs, constraints=rows, solver=solver,
+        sensitivities=dict(sorted(((k, v) for k, v in elasticity_of.items() if k in study.parameters and v != 0.0),
+                                  key=lambda kv: -abs(kv[1]))),
+        notes=tuple(notes))
+
+
+def constraint_table(rows: Sequence[Row], values, limits, scales, multipliers, elasticities) -> tuple:
+    table = []
+    for row, v, l, s, mult, e in zip(rows, values, limits, scales, multipliers, elasticities):
+        margin = (l - v) if row.sense == "<=" else (v - l)
+        rel = margin / abs(l) if l != 0 else margin / s
+        table.append(ConstraintResult(
+            name=row.name, quantity=row.quantity, sense=row.sense, value=float(v), limit=float(l),
+            margin=float(margin), rel_margin=float(rel), active=bool(abs(margin) / s <= ACTIVE_TOL or abs(e) > SENSITIVE),
+            multiplier=float(max(mult, 0.0)), elasticity=float(e), limit_param=row.limit_param,
+            meaning=row.meaning))
+    return tuple(table)
+
+
+def check(study: Study, design: Mapping[str, float | str]) -> SizingResult:
+    """Evaluate a given design (every free variable set) against every constraint of `study`."""
+    fixed = study
+    for name, value in design.items():
+        fixed = fixed.fix(name, value)
+    missing = [k for k in fixed.variables]
+    if missing:
+        raise InputError(f"{missing[0]}: not set; a design to check sets every variable of the study "
+                         f"({', '.join(missing)})")
+    ns = {**fixed.parameters, **fixed.limits}
+    ns.update({k: float(v) for k, v in evaluate(ns, study.law, "mass_model").items()})
+    rows = [r for g in study.constraints for r in GROUPS[g]]
+    values = np.array([float(r.value(ns)) for r in rows])
+    limits = np.array([float(r.limit(ns)) for r in rows])
+    scales = np.maximum(np.maximum(abs(values), abs(limits)), 1e-12)
+    nan = np.full(len(rows), math.nan)
+    table = constraint_table(rows, values, limits, scales, np.zeros(len(rows)), nan)
+    failing = [c.name for c in table if c.margin < -ACTIVE_TOL * max(abs(c.limit), 1e-12)]
+    ok = not failing
+    outputs = {k: float(v) for k, v in ns.items() if isinstance(v, (int, float))}
+    return SizingResult(
+        study=study.name, study_hash=study.hash, law=study.law, objective=study.objective,
+        status="feasible" if ok else "infeasible", success=ok, objective_values={},
+        design={k: outputs[k] for k in study.variables}, outputs=outputs, constraints=table,
+        solver={"method": "check", "solves": 0, "nodes": 0, "iterations": 0, "wall_time": 0.0, "build_time": 0.0},
+        notes=(f"fails: {', '.join(failing)}",) if failing else ())
+

@@ -1,0 +1,251 @@
+"""Study files: what to size, under which parameters, constraints and objectives.
+
+A study is a TOML file (or a :class:`Study` built in Python). Every model input is either fixed
+(a parameter, or a variable given a value) or free (a variable with bounds): one mechanism,
+``Study.fix`` and ``Study.free``. Loading validates everything and raises a one-line
+:class:`InputError` that names the offending key.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .errors import InputError
+from .model import COMMON, DEFAULTS, FORCE_CONSTANTS, LOADS
+from .physics.cutting_laws import LAWS
+from .quantities import INPUTS, OUTPUTS, SIZING, quantity
+from .sizing.constraints import ALWAYS_ON, GROUP_LIMITS, GROUPS
+from .units import parse_value
+
+INTEGERS = ("m", "n")
+OBJECTIVE_NAMES = ("mass", "T_act", "P_T", "E_s", "E_sT", "-vdot")
+SECTIONS = ("study", "parameters", "variables", "constraints", "pareto")
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A free design variable: bounds in SI, and an optional starting value."""
+
+    name: str
+    lower: float
+    upper: float
+    start: float | None = None
+
+    @property
+    def integer(self) -> bool:
+        return self.name in INTEGERS
+
+
+@dataclass(frozen=True)
+class Study:
+    name: str
+    law: str
+    parameters: Mapping[str, float]
+    variables: Mapping[str, Variable]
+    constraints: tuple[str, ...]  # the groups switched on
+    limits: Mapping[str, float]
+    objective: tuple[str, ...] = ("mass", "T_act")
+    fronts: tuple[tuple[str, ...], ...] = ()
+    front_points: int = 25
+    source: str = ""  # the text it was read from (for the hash)
+    path: str = ""
+
+    # -- the one mechanism: fix or free any input -------------------------------------------
+    def fix(self, name: str, value: Any) -> Study:
+        """A copy with `name` fixed at `value` (SI or a unit string)."""
+        _check_known(name, "fix")
+        v = _parse_checked(name, value, f"fix {name}")
+        variables = {k: w for k, w in self.variables.items() if k != name}
+        return dataclasses.replace(self, parameters={**self.parameters, name: v}, variables=variables)
+
+    def free(self, name: str, lower: Any, upper: Any, start: Any = None) -> Study:
+        """A copy with `name` a design variable within [lower, upper]."""
+        _check_known(name, "free")
+        var = _variable(name, {"lower": lower, "upper": upper, **({"start": start} if start is not None else {})},
+                        f"variables.{name}")
+        parameters = {k: v for k, v in self.parameters.items() if k != name}
+        return dataclasses.replace(self, parameters=parameters, variables={**self.variables, name: var})
+
+    def with_limits(self, **limits: Any) -> Study:
+        parsed = {k: _parse_checked(k, v, f"constraints.{k}") for k, v in limits.items()}
+        return dataclasses.replace(self, limits={**self.limits, **parsed})
+
+    def with_constraints(self, groups) -> Study:
+        return dataclasses.replace(self, constraints=tuple(groups))
+
+    @property
+    def hash(self) -> str:
+        text = self.source or json.dumps(self.to_dict(), sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def value(self, name: str) -> float:
+        if name in self.parameters:
+            return self.parameters[name]
+        if name in self.limits:
+            return self.limits[name]
+        raise KeyError(name)
+
+    def to_dict(self) -> dict:
+        return {
+            "study": {"name": self.name, "law": self.law, "objective": list(self.objective)},
+            "parameters": dict(self.parameters),
+            "variables": {k: {"lower": v.lower, "upper": v.upper, **({"start": v.start} if v.start is not None else {})}
+                          for k, v in self.variables.items()},
+            "constraints": {g: {k: self.limits[k] for k in GROUP_LIMITS[g] if k in self.limits}
+                            for g in self.constraints},
+            "pareto": {"fronts": [list(f) for f in self.fronts], "points": self.front_points},
+        }
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> Study:
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as err:
+            raise InputError(f"{path}: cannot read the study file ({err.strerror})") from None
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as err:
+            raise InputError(f"{path}: not valid TOML ({err})") from None
+        return cls.from_dict(data, source=text, path=str(path))
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], source: str = "", path: str = "") -> Study:
+        for key in data:
+            if key not in SECTIONS:
+                raise InputError(f"{key}: unknown section (valid: {', '.join(SECTIONS)})")
+        head = dict(data.get("study", {}))
+        _only(head, ("name", "law", "objective"), "study")
+        law = head.get("law", "given")
+        if law not in LAWS:
+            raise InputError(f"study.law={law!r}: unknown cutting law (valid: {', '.join(LAWS)})")
+        objective = tuple(head.get("objective", ("mass", "T_act")))
+        for name in objective:
+            _check_objective(name, "study.objective")
+
+        parameters = dict(DEFAULTS)
+        for name, value in data.get("parameters", {}).items():
+            if name not in INPUTS and name != "T_act":
+                raise InputError(f"parameters.{name}: unknown parameter (valid: model inputs of model.md)")
+            parameters[name] = _parse_checked(name, value, f"parameters.{name}")
+        variables: dict[str, Variable] = {}
+        for name, spec in data.get("variables", {}).items():
+            key = f"variables.{name}"
+            if name not in INPUTS and name != "T_act":
+                raise InputError(f"{key}: unknown variable (valid: model inputs and T_act)")
+            if isinstance(spec, Mapping) and "value" not in spec:
+                variables[name] = _variable(name, spec, key)
+                parameters.pop(name, None)
+            else:
+                value = spec["value"] if isinstance(spec, Mapping) else spec
+                if isinstance(spec, Mapping):
+                    _only(spec, ("value",), key)
+                parameters[name] = _parse_checked(name, value, key)
+
+        groups, limits = [], {}
+        for group, spec in data.get("constraints", {}).items():
+            key = f"constraints.{group}"
+            if group not in GROUPS:
+                raise InputError(f"{key}: unknown constraint (valid: {', '.join(GROUPS)})")
+            spec = {} if spec is True else ({"enabled": False} if spec is False else dict(spec))
+            _only(spec, ("enabled", *GROUP_LIMITS[group]), key)
+            if not spec.pop("enabled", True):
+                if group in ALWAYS_ON:
+                    raise InputError(f"{key}.enabled: {group} is geometry and cannot be switched off")
+                continue
+            groups.append(group)
+            for lim, value in spec.items():
+                limits[lim] = _parse_checked(lim, value, f"{key}.{lim}")
+        for group in ALWAYS_ON:
+            if group not in groups:
+                groups.append(group)
+        pareto = dict(data.get("pareto", {}))
+        _only(pareto, ("fronts", "points"), "pareto")
+        fronts = tuple(tuple(f) for f in pareto.get("fronts", ()))
+        for front in fronts:
+            if not 2 <= len(front) <= 3:
+                raise InputError(f"pareto.fronts: {list(front)} must name 2 or 3 objectives")
+            for name in front:
+                _check_objective(name, "pareto.fronts")
+        points = pareto.get("points", 25)
+        if not isinstance(points, int) or not 3 <= points <= 500:
+            raise InputError(f"pareto.points={points!r}: out of range, valid is integer 3 <= points <= 500")
+
+        study = cls(name=head.get("name", Path(path).stem or "study"), law=law, parameters=parameters,
+                    variables=variables, constraints=tuple(groups), limits=limits, objective=objective,
+                    fronts=fronts, front_points=points, source=source, path=path)
+        study.validate()
+        return study
+
+    def validate(self) -> None:
+        """Every input the model needs is fixed or free; every enabled limit is given."""
+        needed = COMMON + FORCE_CONSTANTS[self.law] + LOADS["mass_model"] + ("T_act",)
+        known = set(self.parameters) | set(self.variables)
+        for name in needed:
+            if name not in known:
+                raise InputError(f"{name}: missing (give it under [parameters] or [variables]); "
+                                 f"{quantity(name).label}")
+        extra = [k for k in known if k not in needed]
+        if extra:
+            raise InputError(f"{extra[0]}: not an input of law={self.law} with the mass model")
+        for group in self.constraints:
+            for lim in GROUP_LIMITS[group]:
+                if lim not in self.limits:
+                    raise InputError(f"constraints.{group}.{lim}: missing limit ({quantity(lim).label})")
+
+
+def _only(spec: Mapping, allowed, where: str) -> None:
+    for key in spec:
+        if key not in allowed:
+            raise InputError(f"{where}.{key}: unknown key (valid: {', '.join(allowed)})")
+
+
+def _check_known(name: str, verb: str) -> None:
+    if name not in INPUTS and name != "T_act":
+        raise InputError(f"{verb} {name}: unknown input")
+
+
+def _check_objective(name: str, where: str) -> None:
+    base = name[1:] if name.startswith("-") else name
+    if name not in OBJECTIVE_NAMES and base not in OUTPUTS and base != "T_act":
+        raise InputError(f"{where}: {name!r} is not an objective (valid: {', '.join(OBJECTIVE_NAMES)}, "
+                         "or a model output, '-' to maximise)")
+
+
+def _parse_checked(name: str, value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise InputError(f"{where}={value!r}: expected a number or a number with a unit")
+    try:
+        v = parse_value(name, value)
+    except InputError as err:
+        raise InputError(f"{where}: {err}") from None
+    q = quantity(name)
+    if not q.contains(v):
+        raise InputError(f"{where}={v:g}: out of range, valid is {q.range_text()}")
+    return v
+
+
+def _variable(name: str, spec: Mapping, where: str) -> Variable:
+    _only(spec, ("lower", "upper", "start"), where)
+    q = quantity(name)
+    lower = _parse_checked(name, spec["lower"], f"{where}.lower") if "lower" in spec else q.lower
+    upper = _parse_checked(name, spec["upper"], f"{where}.upper") if "upper" in spec else q.upper
+    if not (math.isfinite(lower) and math.isfinite(upper)):
+        raise InputError(f"{where}: give finite lower and upper bounds")
+    if q.lower_open and lower <= q.lower:
+        raise InputError(f"{where}.lower={lower:g}: out of range, valid is {q.range_text()}")
+    if lower > upper:
+        raise InputError(f"{where}: inverted bounds, lower={lower:g} > upper={upper:g}")
+    start = _parse_checked(name, spec["start"], f"{where}.start") if "start" in spec else None
+    if start is not None and not lower <= start <= upper:
+        raise InputError(f"{where}.start={start:g}: outside [{lower:g}, {upper:g}]")
+    return Variable(name, lower, upper, start)
+
+
