@@ -25,7 +25,7 @@ study: $(STAMP)
 	$(PY) studies/vu2017_reproduction.py --out out/vu2017
 
 test: $(STAMP) $(TSTAMP)
-	$(PY) -m pytest -q
+	TRENCHOPT_SLOW=1 $(PY) -m pytest -q
 
 test-fast: $(STAMP) $(TSTAMP)
 	$(PY) -m pytest -q -m "not slow"

@@ -55,10 +55,74 @@ def analyze(pairs, preset, as_json):
     click.echo(format_table(display_rows(outputs), headers=("name", "value", "unit", "quantity")))
 
 
+def _load_study(path: str):
+    from .study import Study
+
+    return Study.from_toml(path)
+
+
+_METHOD = click.option("--method", type=click.Choice(["branch_and_bound", "enumerate"]), default="branch_and_bound",
+                       show_default=True, help="How the integers m, n are searched (both exact).")
+
+
+@cli.command()
+@click.argument("study", metavar="STUDY.toml")
+@click.option("--set", "pairs", multiple=True, metavar="NAME=VALUE", help="Fix an input of the study.")
+@_METHOD
+@click.option("--bound", is_flag=True, help="Also the GP lower bound over a sweep of d/R (cvxpy + Clarabel).")
+@click.option("--json", "as_json", is_flag=True, help="Print the result object as JSON.")
+def optimize(study, pairs, method, bound, as_json):
+    """The least-mass (then least-torque) integer design of a study.
+
+    Exit codes: 0 solved, 2 bad input, 3 infeasible, 4 solver failure.
+    """
+    from .sizing.solve import optimize as run
+
+    s = _load_study(study)
+    for name, value in _assignments(pairs).items():
+        s = s.fix(name, value)
+    result = run(s, method=method)
+    report = None
+    if bound and result.success:
+        from .sizing.convex import bound_sweep
+
+        report = bound_sweep(s, result)
+    if as_json:
+        data = result.to_dict()
+        if report is not None:
+            data["gp_bound"] = report.to_dict()
+        click.echo(json.dumps(data, indent=2))
+    else:
+        click.echo(str(result))
+        if report is not None:
+            click.echo("\n" + str(report))
+    return _exit_status(result)
+
+
+@cli.command()
+@click.argument("study", metavar="STUDY.toml")
+@click.option("--set", "pairs", multiple=True, metavar="NAME=VALUE", help="A variable of the design, with units.")
+@click.option("--json", "as_json", is_flag=True, help="Print the result object as JSON.")
+def check(study, pairs, as_json):
+    """Evaluate a given design against every constraint of a study, with margins.
+
+    Exit code 0 if it passes them all, 3 if it fails any.
+    """
+    from .sizing.solve import check as run
+
+    result = run(_load_study(study), _assignments(pairs))
+    click.echo(result.to_json() if as_json else str(result))
+    return _exit_status(result)
+
+
+def _exit_status(result) -> int:
+    return {"optimal": 0, "feasible": 0, "infeasible": 3}.get(result.status, 4)
+
+
 def main(argv=None) -> int:
     """Entry point: runs the CLI, turns a TrenchoptError into one line and its exit code."""
     try:
-        cli.main(args=argv, prog_name="trenchopt", standalone_mode=False)
+        code = cli.main(args=argv, prog_name="trenchopt", standalone_mode=False)
     except TrenchoptError as err:
         click.echo(f"trenchopt: error: {err}", err=True)
         return err.exit_code
@@ -68,7 +132,7 @@ def main(argv=None) -> int:
     except click.ClickException as err:
         err.show()
         return err.exit_code
-    return 0
+    return code if isinstance(code, int) else 0
 
 
 def entry() -> None:

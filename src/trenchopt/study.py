@@ -59,7 +59,11 @@ class Study:
 
     # -- the one mechanism: fix or free any input -------------------------------------------
     def fix(self, name: str, value: Any) -> Study:
-        """A copy with `name` fixed at `value` (SI or a unit string)."""
+        """A copy with `name` fixed at `value` (SI or a unit string); a constraint limit is re-set."""
+        if name in SIZING and name != "T_act":
+            if name not in self.limits:
+                raise InputError(f"fix {name}: the constraint that reads this limit is not enabled in the study")
+            return self.with_limits(**{name: value})
         _check_known(name, "fix")
         v = _parse_checked(name, value, f"fix {name}")
         variables = {k: w for k, w in self.variables.items() if k != name}
@@ -209,7 +213,7 @@ def _only(spec: Mapping, allowed, where: str) -> None:
 
 def _check_known(name: str, verb: str) -> None:
     if name not in INPUTS and name != "T_act":
-        raise InputError(f"{verb} {name}: unknown input")
+        raise InputError(f"{verb} {name}: unknown input (valid: model inputs, T_act and constraint limits)")
 
 
 def _check_objective(name: str, where: str) -> None:

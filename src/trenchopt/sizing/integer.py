@@ -29,7 +29,7 @@ class IntegerOptimum:
     nodes: int = 0
     iterations: int = 0
     wall_time: float = 0.0
-    evaluated: dict[tuple, float] = field(default_factory=dict)  # integer choice -> objective (enumeration)
+    evaluated: dict[tuple, NLPSolution] = field(default_factory=dict)  # integer choice -> its optimum (enumeration)
     statuses: Counter = field(default_factory=Counter)  # Ipopt's return status of every solve
 
     def record(self, sol: NLPSolution) -> NLPSolution:
@@ -45,7 +45,7 @@ def integer_names(problem: SizingProblem) -> tuple[str, ...]:
 
 
 def _solve(problem: SizingProblem, record: IntegerOptimum, start, **kw) -> NLPSolution:
-    """A solve warm-started from `start`; a failed warm start is retried cold."""
+    """A solve started from `start`; a failed warm start is retried cold."""
     sol = record.record(problem.solve(start=start, **kw))
     if not sol.success and start is not None:
         cold = record.record(problem.solve(start=None, **kw))
@@ -55,22 +55,27 @@ def _solve(problem: SizingProblem, record: IntegerOptimum, start, **kw) -> NLPSo
 
 
 def enumerate_integers(problem: SizingProblem, weights: Mapping[str, float], eps=None, elastic=False,
-                       start: NLPSolution | None = None) -> IntegerOptimum:
-    """Solve every integer choice in the study's bounds (serpentine order, warm starts)."""
+                       candidates: Mapping[tuple, NLPSolution] | None = None) -> IntegerOptimum:
+    """Solve every integer choice in the study's bounds, each from the study's cold start
+    (measured: faster here than starting from a neighbouring choice's optimum).
+
+    candidates: only these choices, each hot-started from its own solution (a lexicographic
+    stage needs only the choices that met the earlier stages' optimum).
+    """
     names = integer_names(problem)
     ranges = [range(int(problem.study.variables[k].lower), int(problem.study.variables[k].upper) + 1)
               for k in names]
     result = IntegerOptimum(None, {})
     best = math.inf
-    last = start
-    for choice in _serpentine(ranges):
+    for choice in (candidates if candidates is not None else itertools.product(*ranges)):
         fixed = dict(zip(names, choice))
-        sol = _solve(problem, result, last, weights=weights, fixed=fixed, eps=eps, elastic=elastic)
+        own = candidates[choice] if candidates is not None else None
+        sol = _solve(problem, result, own, weights=weights, fixed=fixed, eps=eps, elastic=elastic,
+                     hot=own is not None)
         result.nodes += 1
         if not sol.success:
             continue
-        last = sol
-        result.evaluated[choice] = sol.f
+        result.evaluated[choice] = sol
         if sol.f < best - _tie(best):
             best, result.solution, result.integers = sol.f, sol, fixed
     return result
@@ -126,17 +131,3 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
 def _tie(best: float) -> float:
     """Objective values closer than this are the same optimum (Ipopt's tolerance)."""
     return 1e-8 * max(1.0, abs(best)) if math.isfinite(best) else 0.0
-
-
-def _serpentine(ranges):
-    """The lattice in an order where each point neighbours the last (for warm starts)."""
-    if len(ranges) == 0:
-        yield ()
-        return
-    if len(ranges) == 1:
-        yield from ((v,) for v in ranges[0])
-        return
-    for i, a in enumerate(ranges[0]):
-        inner = list(_serpentine(ranges[1:]))
-        for rest in (inner if i % 2 == 0 else reversed(inner)):
-            yield (a, *rest)

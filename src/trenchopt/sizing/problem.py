@@ -120,10 +120,14 @@ class SizingProblem:
         return self.var_names.index(name)
 
     def bounds(self, fixed: Mapping[str, float] | None = None, box: Mapping[str, tuple] | None = None,
-               elastic: bool = False):
+               elastic: bool | Sequence[int] = False):
         """Scaled (lbz, ubz) with some variables fixed (integer choices) or boxed (relaxations);
-        the slacks free (elastic) or fixed at zero."""
-        slack_ub = np.full(self.n_rows, np.inf if elastic else 0.0)
+        the slacks free (elastic: all, or the rows listed) or fixed at zero."""
+        slack_ub = np.zeros(self.n_rows)
+        if elastic is True:
+            slack_ub[:] = np.inf
+        elif elastic:
+            slack_ub[list(elastic)] = np.inf
         lbz = np.concatenate([self.lbz, np.zeros(self.n_rows)])
         ubz = np.concatenate([self.ubz, slack_ub])
         for name, value in (fixed or {}).items():
@@ -136,11 +140,12 @@ class SizingProblem:
 
     def solve(self, weights: Mapping[str, float], *, fixed=None, box=None, eps: Mapping[str, float] | None = None,
               params: np.ndarray | None = None, start: NLPSolution | None = None,
-              elastic: bool = False) -> NLPSolution:
+              elastic: bool | Sequence[int] = False, hot: bool = True) -> NLPSolution:
         """Minimise sum(weights[k]*J_k/scale_k) subject to the rows and J_k <= eps[k].
 
-        elastic: minimise instead the sum of the scaled violations of the rows (the least
-        relaxation that makes the study feasible)."""
+        elastic: minimise instead the sum of the scaled violations of the rows (all, or the rows
+        listed: the least relaxation that makes the study feasible). start: a previous solution to start from; hot
+        also reuses its multipliers with Ipopt's warm-start settings (for a nearby problem)."""
         lbz, ubz = self.bounds(fixed, box, elastic)
         p = self.p0 if params is None else params
         w = np.array([weights.get(k, 0.0) for k in self.objectives])
@@ -148,14 +153,17 @@ class SizingProblem:
                               [eps[k] / self.objective_scale[i] if eps and k in eps else np.inf
                                for i, k in enumerate(self.objectives)]])
         lbg = np.full(ubg.shape, -np.inf)
-        if elastic:
+        if elastic is not False:
             w = np.zeros_like(w)
-        args = dict(lbx=lbz, ubx=ubz, lbg=lbg, ubg=ubg, p=np.concatenate([p, w, [1.0 if elastic else 0.0]]))
-        warm = start is not None
-        if warm:
-            args.update(x0=np.clip(start.z, lbz, ubz), lam_g0=start.lam_g, lam_x0=start.lam_x)
+        args = dict(lbx=lbz, ubx=ubz, lbg=lbg, ubg=ubg,
+                    p=np.concatenate([p, w, [0.0 if elastic is False else 1.0]]))
+        warm = start is not None and hot
+        if start is not None:
+            args.update(x0=np.clip(start.z, lbz, ubz))
         else:
             args.update(x0=np.clip(np.concatenate([self.z0, np.zeros(self.n_rows)]), lbz, ubz))
+        if warm:
+            args.update(lam_g0=start.lam_g, lam_x0=start.lam_x)
         solver = self._solver(warm)
         t0 = time.perf_counter()
         sol = solver(**args)

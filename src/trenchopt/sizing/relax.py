@@ -19,7 +19,7 @@ def diagnose(problem: SizingProblem, study, method: str, solver: dict, failed: I
     elastic = search(problem, {}, elastic=True)
     solver = {**solver, "solves": solver["solves"] + elastic.solves, "nodes": solver["nodes"] + elastic.nodes,
               "iterations": solver["iterations"] + elastic.iterations,
-              "wall_time": solver["wall_time"] + elastic.wall_time, "elastic_statuses": dict(elastic.statuses)}
+              "ipopt_time": solver["ipopt_time"] + elastic.wall_time, "elastic_statuses": dict(elastic.statuses)}
     base = dict(study=study.name, study_hash=study.hash, law=study.law, objective=study.objective,
                 success=False, objective_values={}, constraints=(), solver=solver)
     statuses = ", ".join(f"{k} x{v}" for k, v in failed.statuses.items())
@@ -33,20 +33,31 @@ def diagnose(problem: SizingProblem, study, method: str, solver: dict, failed: I
         return SizingResult(status="solver_failure", design={}, outputs={},
                             notes=(f"the study is feasible (the elastic solve needs no relaxation) but Ipopt "
                                    f"failed to solve it ({statuses})",), **base)
-    outputs = problem.design(sol.z)
-    values, limits = problem.row_table(sol.z)
-    relaxations = tuple(_relaxation(problem, row, v, l, s, outputs)
-                        for row, v, l, s in zip(problem.rows, values, limits, slacks)
-                        if s > FEASIBLE_SLACK * problem.row_scale[problem.rows.index(row)])
-    relaxations = tuple(sorted(relaxations, key=lambda r: -abs(r.violation) / max(abs(r.needed), 1e-30)
-                               if math.isfinite(r.needed) else 0.0))
+    violated = [i for i, s in enumerate(slacks) if s > FEASIBLE_SLACK * problem.row_scale[i]]
+    relaxations, alone = [], None
+    for i in violated:  # can this constraint alone be relaxed into feasibility, and by how much?
+        single = search(problem, {}, elastic=[i])
+        solver["solves"] += single.solves
+        if single.solution is not None:
+            alone = alone or single.solution
+            v, l = (a[i] for a in problem.row_table(single.solution.z))
+            relaxations.append(_relaxation(problem, problem.rows[i], v, l, problem.slacks(single.solution)[i],
+                                           alone_=True))
+    if not relaxations:  # only together: report the combined least relaxation
+        values, limits = problem.row_table(sol.z)
+        relaxations = [_relaxation(problem, problem.rows[i], values[i], limits[i], slacks[i], alone_=False)
+                       for i in violated]
+    shown = alone or sol
+    outputs = problem.design(shown.z)
     return SizingResult(status="infeasible", design={k: outputs[k] for k in problem.var_names}, outputs=outputs,
-                        diagnosis=relaxations,
-                        notes=(f"every integer choice is infeasible ({statuses}); the design shown is the "
+                        diagnosis=tuple(relaxations),
+                        notes=(f"no integer choice is feasible ({statuses}); the design shown is the "
                                "least-relaxation (elastic) design",), **base)
 
 
-def _relaxation(problem: SizingProblem, row, value: float, limit: float, slack: float, outputs) -> Relaxation:
+def _relaxation(problem: SizingProblem, row, value: float, limit: float, slack: float, alone_: bool) -> Relaxation:
+    """What relaxing `row` by `slack` means: the limit parameter's needed value (alone_: this
+    relaxation by itself restores feasibility; else only together with the others listed)."""
     unit = quantity(row.quantity).display_unit
     short = to_display(row.quantity, slack)
     param = row.limit_param
@@ -61,7 +72,8 @@ def _relaxation(problem: SizingProblem, row, value: float, limit: float, slack: 
         cure = f"needs {param} beyond its bound"
     else:
         cure = "cannot be met within the variables' bounds"
-    hint = f"{row.name}: off by {short:.4g} {unit} ({row.meaning}); {cure}"
+    together = "" if alone_ else " (together with the others listed)"
+    hint = f"{row.name}: off by {short:.4g} {unit} ({row.meaning}); {cure}{together}"
     if row.name == "drawbar_pull":
         p = dict(zip(problem.param_names, problem.p0))
         beta_b = p["rho_water"] / p["rho_ballast"]

@@ -105,7 +105,9 @@ class SizingResult:
                      f"{to_display(c.quantity, c.value):.5g}", c.sense, f"{to_display(c.quantity, c.limit):.5g}",
                      quantity(c.quantity).display_unit, f"{100 * c.rel_margin:.3g}%")
                     for c in self.by_sensitivity()]
-            parts += ["", "Constraints, most sensitive first (* active; elasticity d ln obj / d ln limit)",
+            title = ("most sensitive first (* active; elasticity d ln obj / d ln limit)" if self.objective_values
+                     else "tightest first (* at its limit)")
+            parts += ["", f"Constraints, {title}",
                       format_table(rows, headers=("constraint", "", "elasticity", "value", "", "limit", "unit",
                                                   "margin"))]
         if self.sensitivities:
@@ -113,9 +115,10 @@ class SizingResult:
             parts += ["", "Parameter sensitivities (d ln obj / d ln parameter)",
                       format_table(rows[:12], headers=("parameter", "elasticity", "quantity"))]
         s = self.solver
-        parts += ["", f"Solver: {s.get('method')}, {s.get('solves')} Ipopt solves, {s.get('nodes')} nodes, "
-                      f"{s.get('iterations')} iterations, {1000 * s.get('wall_time', 0.0):.0f} ms"
-                      f" (build {1000 * s.get('build_time', 0.0):.0f} ms)"]
+        if s.get("method") != "check":
+            parts += ["", f"Solver: {s.get('method')}, {s.get('solves')} Ipopt solves, {s.get('nodes')} nodes, "
+                          f"{s.get('iterations')} iterations, {1000 * s.get('wall_time', 0.0):.0f} ms"
+                          f" (build {1000 * s.get('build_time', 0.0):.0f} ms)"]
         parts += [f"Note: {n}" for n in self.notes]
         return "\n".join(parts)
 

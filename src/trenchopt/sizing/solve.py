@@ -4,6 +4,7 @@ sensitivities; and ``check``, which evaluates a given design against the same co
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -28,22 +29,30 @@ def optimize(study: Study, method: str = "branch_and_bound", problem: SizingProb
     """The least-`study.objective` integer design (lexicographic over its objectives)."""
     if method not in METHODS:
         raise InputError(f"method={method!r}: valid are {', '.join(METHODS)}")
+    t0 = time.perf_counter()
     problem = problem or SizingProblem(study)
     search = METHODS[method]
     eps: dict[str, float] = {}
     stages: list[IntegerOptimum] = []
     start = None
-    for k, name in enumerate(study.objective):
-        stage = search(problem, {name: 1.0}, eps=dict(eps) or None, start=start)
+    candidates = None
+    for name in study.objective:
+        options = {"candidates": candidates} if method == "enumerate" else {"start": start}
+        stage = search(problem, {name: 1.0}, eps=dict(eps) or None, **options)
         stages.append(stage)
         if stage.solution is None:
             break
-        value = stage.solution.f * problem.objective_scale[problem.objectives.index(name)]
+        scale = problem.objective_scale[problem.objectives.index(name)]
+        value = stage.solution.f * scale
         eps[name] = value + LEXICOGRAPHIC_RTOL * max(abs(value), 1e-12)
         start = stage.solution
+        # exhaustive: the next stage need only visit the choices that met this optimum
+        candidates = {c: s for c, s in stage.evaluated.items() if s.f * scale <= eps[name]}
     solver = _solver_stats(problem, method, stages)
     if stages[0].solution is None:
-        return diagnose(problem, study, method, solver, stages[0])
+        result = diagnose(problem, study, method, solver, stages[0])
+        result.solver["wall_time"] = time.perf_counter() - t0
+        return result
     notes = []
     final_stage = stages[-1] if stages[-1].solution is not None else stages[-2]
     if stages[-1].solution is None:
@@ -56,7 +65,9 @@ def optimize(study: Study, method: str = "branch_and_bound", problem: SizingProb
     if not primary.success:
         primary = stages[0].solution
         notes.append("multipliers from the first stage's integer choice")
-    return _result(problem, study, final, primary, solver, notes)
+    result = _result(problem, study, final, primary, solver, notes)
+    result.solver["wall_time"] = time.perf_counter() - t0
+    return result
 
 
 def _solver_stats(problem: SizingProblem, method: str, stages: Sequence[IntegerOptimum]) -> dict:
@@ -65,7 +76,7 @@ def _solver_stats(problem: SizingProblem, method: str, stages: Sequence[IntegerO
         for k, v in s.statuses.items():
             statuses[k] = statuses.get(k, 0) + v
     return {"method": method, "solves": sum(s.solves for s in stages), "nodes": sum(s.nodes for s in stages),
-            "iterations": sum(s.iterations for s in stages), "wall_time": sum(s.wall_time for s in stages),
+            "iterations": sum(s.iterations for s in stages), "ipopt_time": sum(s.wall_time for s in stages),
             "build_time": problem.build_time, "statuses": statuses}
 
 

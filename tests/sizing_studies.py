@@ -1,0 +1,45 @@
+"""Studies the sizing tests share: the reference study and two variants of it."""
+from __future__ import annotations
+
+import copy
+import functools
+import tomllib
+from pathlib import Path
+
+from trenchopt.study import Study
+
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE = ROOT / "studies" / "kiost_utv.toml"
+
+
+@functools.lru_cache(maxsize=None)
+def reference_data() -> dict:
+    return tomllib.loads(REFERENCE.read_text())
+
+
+def reference() -> Study:
+    return Study.from_toml(REFERENCE)
+
+
+def given_law() -> Study:
+    """The paper's `given` law at the paper's own rate, smaller integer ranges."""
+    data = copy.deepcopy(reference_data())
+    data["study"]["law"] = "given"
+    del data["parameters"]["e_c"]
+    data["parameters"]["k_theta"] = "717.8 N"
+    data["constraints"]["production"]["vdot_required"] = "0.01245 m^3/s"
+    data["variables"]["m"] = {"lower": 1, "upper": 8}
+    data["variables"]["n"] = {"lower": 1, "upper": 10}
+    return Study.from_dict(data)
+
+
+def least_power() -> Study:
+    """Least total power, then mass; the cutting depth free; better ground."""
+    data = copy.deepcopy(reference_data())
+    data["study"]["objective"] = ["P_T", "mass"]
+    del data["parameters"]["d"]
+    data["variables"]["d"] = {"lower": "0.2 m", "upper": "0.45 m"}
+    data["parameters"]["C_T"] = 0.6
+    data["variables"]["m"] = {"lower": 2, "upper": 10}
+    data["variables"]["n"] = {"lower": 2, "upper": 12}
+    return Study.from_dict(data)

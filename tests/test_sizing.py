@@ -1,0 +1,183 @@
+"""Sizing: exact integer optima against brute force, constraints re-checked with analyze,
+elasticities against finite differences of re-solved optima, infeasibility diagnosis."""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from trenchopt import analyze
+from trenchopt.cli import main
+from trenchopt.sizing.problem import SizingProblem
+from trenchopt.sizing.solve import check, optimize
+
+from sizing_studies import REFERENCE, given_law, least_power, reference
+
+G = 9.80665
+
+
+@pytest.fixture(scope="module")
+def ref_result():
+    return optimize(reference())
+
+
+def _analyze_design(study, result):
+    inputs = {k: v for k, v in study.parameters.items() if k != "T_act"}
+    inputs.update({k: v for k, v in result.design.items() if k != "T_act"})
+    inputs["law"] = study.law
+    return analyze(inputs)
+
+
+def test_reference_optimum_passes_every_constraint_when_reanalyzed(ref_result):
+    """Re-evaluate the optimum through the public analyze() and check sizing.md's constraints
+    written out here independently (tolerance: Ipopt's, 1e-6 relative)."""
+    study, r = reference(), ref_result
+    assert r.status == "optimal"
+    assert r.design["m"] == int(r.design["m"]) and r.design["n"] == int(r.design["n"])
+    o = _analyze_design(study, r)
+    lim = study.limits
+    tol = 1e-6
+    L = study.parameters["L_track"]
+    assert o["H"] <= o["D_p"] * (1 + tol)
+    assert o["W"] - o["B_T"] - o["V"] > 0
+    assert o["V"] <= lim["V_down_max"] * (1 + tol) and -o["V"] <= lim["V_up_max"] * (1 + tol)
+    M_p = (o["W_v"] - o["B_v"]) * r.design["X1"] + (o["W_r"] - o["B_r"] - o["V"]) * (L / 2 + 0.5 + r.design["R"]) \
+        - o["H"] * (r.design["R"] - 0.3)
+    assert abs(M_p / (o["W"] - o["B_T"] - o["V"])) <= L / 6 * (1 + tol)
+    assert o["E_s"] <= lim["E_s_max"] * (1 + tol)
+    assert o["T"] + r.design["R"] * o["f_theta_max"] <= r.design["T_act"] * (1 + tol)
+    assert o["P_T"] <= lim["P_max"] * (1 + tol)
+    assert 2 * math.pi * r.design["R"] * r.design["f"] <= lim["u_t_max"] * (1 + tol)
+    assert max(o["f_theta_max"], o["f_R_max"]) <= lim["f_rating"] * (1 + tol)
+    assert o["l_max"] <= lim["h"] * (1 + tol)
+    assert lim["s_min_ratio"] * (1 - tol) <= o["s_over_l_max"] <= lim["s_max_ratio"] * (1 + tol)
+    assert r.design["U"] * r.design["B"] * 0.3 >= lim["vdot_required"] * (1 - tol)
+    assert r.design["B"] >= lim["B_min"] * (1 - tol)
+    assert o["N_a"] >= lim["N_a_min"] * (1 - tol)
+    M_r = study.parameters["rho_r_eq"] * math.pi * r.design["R"] ** 2 * r.design["B"]
+    ballast = r.design["mass"] - study.parameters["M_v0"] - M_r
+    assert -1e-3 <= ballast <= lim["M_b_max"] * (1 + tol)
+    assert 0.3 <= 2 * r.design["R"]
+
+
+def test_reference_optimum_binds_what_sizing_md_says(ref_result):
+    """sizing.md: with the specific-energy law at 0.02 m^3/s drawbar pull and tip speed bind."""
+    active = set(ref_result.active)
+    assert {"drawbar_pull", "tip_speed", "production"} <= active
+    assert ref_result.constraint("power").rel_margin < 0.15  # power near its limit
+
+
+def _brute_force(study):
+    return optimize(study, method="enumerate")
+
+
+def _assert_same_optimum(bnb, brute):
+    assert bnb.status == brute.status == "optimal"
+    for name in bnb.objective:
+        a, b = bnb.objective_values[name], brute.objective_values[name]
+        assert a == pytest.approx(b, rel=2e-6, abs=1e-6), name
+
+
+@pytest.mark.slow
+def test_branch_and_bound_equals_brute_force_reference(ref_result):
+    _assert_same_optimum(ref_result, _brute_force(reference()))
+
+
+@pytest.mark.parametrize("make", [given_law, least_power], ids=["given_law", "least_power"])
+def test_branch_and_bound_equals_brute_force(make):
+    study = make()
+    _assert_same_optimum(optimize(study), _brute_force(study))
+
+
+def test_given_law_optimum_sits_on_bounds():
+    """sizing.md: with the given law at the paper's rate the optimum sits on its bounds
+    (smallest drum, fastest rotation, no ballast) and the law rewards removing rings."""
+    r = optimize(given_law())
+    assert r.design["f"] == pytest.approx(190 / 60, rel=1e-6)
+    assert r.outputs["M_b"] == pytest.approx(0.0, abs=1.0)
+
+
+def _resolve_mass(problem, integers, start, param, factor):
+    p = problem.p0.copy()
+    p[problem.param_names.index(param)] *= factor
+    sol = problem.solve({"mass": 1.0}, fixed=integers, params=p, start=start)
+    assert sol.success, sol.status
+    return sol.f * problem.objective_scale[problem.objectives.index("mass")]
+
+
+@pytest.mark.parametrize("param", ["C_T", "vdot_required", "u_t_max", "e_c", "M_v0", "K"])
+def test_elasticities_match_finite_differences_of_resolved_optima(ref_result, param):
+    study = reference()
+    problem = SizingProblem(study)
+    integers = {"m": ref_result.design["m"], "n": ref_result.design["n"]}
+    start = problem.solve({"mass": 1.0}, fixed=integers)
+    h = 1e-4
+    up = _resolve_mass(problem, integers, start, param, 1 + h)
+    down = _resolve_mass(problem, integers, start, param, 1 - h)
+    fd = (math.log(up) - math.log(down)) / (math.log(1 + h) - math.log(1 - h))
+    rows = [c for c in ref_result.constraints if c.limit_param == param]
+    exact = rows[0].elasticity if rows else ref_result.sensitivities.get(param, 0.0)
+    assert exact == pytest.approx(fd, rel=2e-3, abs=1e-6)
+
+
+def test_same_inputs_same_outputs():
+    a, b = optimize(reference()).to_dict(), optimize(reference()).to_dict()
+    for d in (a, b):
+        d.pop("solver")
+    assert a == b
+
+
+def test_problem_is_built_once_and_reused():
+    problem = SizingProblem(reference())
+    first = problem.solve({"mass": 1.0}, fixed={"m": 10, "n": 8})
+    p = problem.p0.copy()
+    p[problem.param_names.index("C_T")] = 0.5
+    problem.solve({"mass": 1.0}, fixed={"m": 9, "n": 8}, params=p, start=first)
+    problem.solve({"T_act": 1.0}, fixed={"m": 10, "n": 8}, eps={"mass": 1e5}, start=first)
+    assert len(problem._solvers) == 2  # one cold, one warm-start Ipopt instance, never rebuilt
+
+
+def test_constraint_table_fields_and_json(ref_result):
+    data = json.loads(ref_result.to_json())
+    row = data["constraints"][0]
+    assert set(row) >= {"name", "value", "limit", "margin", "rel_margin", "active", "multiplier", "elasticity"}
+    frame = ref_result.to_frame()
+    assert "drawbar_pull" in frame.index and frame.loc["drawbar_pull", "active"]
+    assert all(c.margin >= -1e-6 * max(abs(c.limit), 1.0) for c in ref_result.constraints)
+    text = str(ref_result)
+    assert text.index("Constraints") < text.index("drawbar_pull") < text.index("ground_contact")
+
+
+def test_infeasible_study_is_diagnosed_with_the_relaxation_that_cures_it():
+    study = reference().fix("C_T", 0.3).with_limits(M_b_max="1 t")
+    r = optimize(study)
+    assert r.status == "infeasible" and not r.success
+    drawbar = next(d for d in r.diagnosis if d.name == "drawbar_pull")
+    assert "needs C_T >=" in drawbar.hint and "more ballast" in drawbar.hint
+    # independent check: the C_T it says is needed makes the study feasible, a little less does not
+    assert optimize(study.fix("C_T", drawbar.needed * 1.001)).status == "optimal"
+    assert optimize(study.fix("C_T", drawbar.needed * 0.99)).status == "infeasible"
+
+
+def test_cli_optimize_and_exit_codes(capsys):
+    assert main(["optimize", str(REFERENCE), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["status"] == "optimal" and data["design"]["m"] == int(data["design"]["m"])
+    assert main(["optimize", str(REFERENCE), "--set", "C_T=0.3", "--set", "M_b_max=1t"]) == 3
+    out = capsys.readouterr()
+    assert "drawbar_pull" in out.out and "Traceback" not in out.err
+
+
+def test_check_reports_the_paper_machine_failing_drawbar_pull(capsys):
+    design = dict(R="250mm", B="0.5m", m=10, n=10, U="0.083 m/s", f="60rpm", mass="30t", T_act="30 kN*m", X1=0)
+    r = check(reference().fix("vdot_required", 0.01245), design)
+    assert r.status == "infeasible"
+    c = r.constraint("drawbar_pull")
+    assert c.value > c.limit and c.margin < 0
+    args = ["check", str(REFERENCE)] + [a for k, v in design.items() for a in ("--set", f"{k}={v}")]
+    assert main(args + ["--set", "vdot_required=0.01245"]) == 3
+    assert "drawbar_pull" in capsys.readouterr().out
+    assert main(args[:-2]) == 2  # X1 not set: bad input
+    assert "X1" in capsys.readouterr().err
