@@ -66,6 +66,20 @@ class SizingResult:
     def to_json(self, indent: int = 2) -> str:
         return json.dumps(self.to_dict(), indent=indent)
 
+    @classmethod
+    def from_dict(cls, data: dict) -> SizingResult:
+        """The inverse of ``to_dict`` (a result read back from JSON)."""
+        nan = math.nan
+        d = dict(data)
+        d["objective"] = tuple(d["objective"])
+        d["constraints"] = tuple(ConstraintResult(**{k: (nan if v is None and k in ("elasticity", "multiplier",
+                                                                                     "rel_margin") else v)
+                                                     for k, v in c.items()}) for c in d["constraints"])
+        d["diagnosis"] = tuple(Relaxation(**{k: (nan if v is None and k == "needed" else v) for k, v in r.items()})
+                               for r in d.get("diagnosis", ()))
+        d["notes"] = tuple(d.get("notes", ()))
+        return cls(**d)
+
     def to_frame(self):
         """The constraint table as a DataFrame, one row per constraint."""
         import pandas as pd

@@ -27,47 +27,64 @@ SENSITIVE = 1e-4  # ... and so is a row whose elasticity exceeds this
 
 def optimize(study: Study, method: str = "branch_and_bound", problem: SizingProblem | None = None) -> SizingResult:
     """The least-`study.objective` integer design (lexicographic over its objectives)."""
+    return solve_lexicographic(study, study.objective, method=method, problem=problem)[0]
+
+
+def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str = "branch_and_bound",
+                        problem: SizingProblem | None = None, eps: Mapping[str, float] | None = None,
+                        start: NLPSolution | None = None, diagnose_failure: bool = True):
+    """Minimise `objective` lexicographically over exact integers, with J_k <= eps[k] for the
+    bounded objectives (a Pareto sub-problem). Returns (result, final NLP solution or None)."""
     if method not in METHODS:
         raise InputError(f"method={method!r}: valid are {', '.join(METHODS)}")
     t0 = time.perf_counter()
-    problem = problem or SizingProblem(study)
+    problem = problem or SizingProblem(study, objective)
     search = METHODS[method]
-    eps: dict[str, float] = {}
+    bounds: dict[str, float] = dict(eps or {})
     stages: list[IntegerOptimum] = []
-    start = None
     candidates = None
-    for name in study.objective:
+    for name in objective:
         options = {"candidates": candidates} if method == "enumerate" else {"start": start}
-        stage = search(problem, {name: 1.0}, eps=dict(eps) or None, **options)
+        stage = search(problem, {name: 1.0}, eps=dict(bounds) or None, **options)
         stages.append(stage)
         if stage.solution is None:
             break
         scale = problem.objective_scale[problem.objectives.index(name)]
         value = stage.solution.f * scale
-        eps[name] = value + LEXICOGRAPHIC_RTOL * max(abs(value), 1e-12)
+        bounds[name] = min(bounds.get(name, math.inf), value + LEXICOGRAPHIC_RTOL * max(abs(value), 1e-12))
         start = stage.solution
         # exhaustive: the next stage need only visit the choices that met this optimum
-        candidates = {c: s for c, s in stage.evaluated.items() if s.f * scale <= eps[name]}
+        candidates = {c: s for c, s in stage.evaluated.items() if s.f * scale <= bounds[name]}
     solver = _solver_stats(problem, method, stages)
     if stages[0].solution is None:
-        result = diagnose(problem, study, method, solver, stages[0])
+        if diagnose_failure:
+            result = diagnose(problem, study, method, solver, stages[0])
+        else:
+            result = _failure(study, objective, solver, stages[0])
         result.solver["wall_time"] = time.perf_counter() - t0
-        return result
+        return result, None
     notes = []
     final_stage = stages[-1] if stages[-1].solution is not None else stages[-2]
     if stages[-1].solution is None:
-        notes.append(f"stage '{study.objective[len(stages) - 1]}' failed "
+        notes.append(f"stage '{objective[len(stages) - 1]}' failed "
                      f"({dict(stages[-1].statuses)}); the result is the previous stage's optimum")
     final, integers = final_stage.solution, final_stage.integers
-    primary_name = study.objective[0]
-    primary = problem.solve({primary_name: 1.0}, fixed=integers, start=final)
+    primary = problem.solve({objective[0]: 1.0}, fixed=integers, eps=eps, start=final)
     solver["solves"] += 1
     if not primary.success:
         primary = stages[0].solution
         notes.append("multipliers from the first stage's integer choice")
-    result = _result(problem, study, final, primary, solver, notes)
+    result = _result(problem, study, objective, final, primary, solver, notes)
     result.solver["wall_time"] = time.perf_counter() - t0
-    return result
+    return result, final
+
+
+def _failure(study: Study, objective, solver: dict, failed: IntegerOptimum) -> SizingResult:
+    infeasible = set(failed.statuses) <= {"Infeasible_Problem_Detected"}
+    return SizingResult(study=study.name, study_hash=study.hash, law=study.law, objective=tuple(objective),
+                        status="infeasible" if infeasible else "solver_failure", success=False,
+                        objective_values={}, design={}, outputs={}, constraints=(), solver=solver,
+                        notes=(f"Ipopt: {dict(failed.statuses)}",))
 
 
 def _solver_stats(problem: SizingProblem, method: str, stages: Sequence[IntegerOptimum]) -> dict:
@@ -80,11 +97,11 @@ def _solver_stats(problem: SizingProblem, method: str, stages: Sequence[IntegerO
             "build_time": problem.build_time, "statuses": statuses}
 
 
-def _result(problem: SizingProblem, study: Study, final: NLPSolution, primary: NLPSolution, solver: dict,
-            notes: list[str]) -> SizingResult:
+def _result(problem: SizingProblem, study: Study, objective, final: NLPSolution, primary: NLPSolution,
+            solver: dict, notes: list[str]) -> SizingResult:
     outputs = problem.design(final.z)
     values, limits = problem.row_table(final.z)
-    primary_name = study.objective[0]
+    primary_name = objective[0]
     k0 = problem.objectives.index(primary_name)
     J0 = primary.f * problem.objective_scale[k0]
     lam = primary.lam_g[: problem.n_rows]
@@ -95,9 +112,9 @@ def _result(problem: SizingProblem, study: Study, final: NLPSolution, primary: N
                      for i, name in enumerate(problem.param_names)}
     rows = constraint_table(problem.rows, values, limits, problem.row_scale, multipliers,
                             [elasticity_of.get(r.limit_param, math.nan) for r in problem.rows])
-    objective_values = {k: outputs[k.lstrip("-")] * (-1 if k.startswith("-") else 1) for k in study.objective}
+    objective_values = {k: outputs[k.lstrip("-")] * (-1 if k.startswith("-") else 1) for k in objective}
     return SizingResult(
-        study=study.name, study_hash=study.hash, law=study.law, objective=study.objective, status="optimal",
+        study=study.name, study_hash=study.hash, law=study.law, objective=tuple(objective), status="optimal",
         success=True, objective_values=objective_values,
         design={k: outputs[k] for k in problem.var_names}, outputs=outputs, constraints=rows, solver=solver,
         sensitivities=dict(sorted(((k, v) for k, v in elasticity_of.items() if k in study.parameters and v != 0.0),
