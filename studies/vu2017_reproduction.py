@@ -353,7 +353,8 @@ def rel(model: float, paper: float) -> str:
 # the page
 # --------------------------------------------------------------------------------------------
 
-def table1_rows(res: dict) -> list[list[str]]:
+def table1_data(res: dict) -> list[dict]:
+    """Table 1 rows in display units: quantity, name, unit, model, paper, relative difference, note."""
     o, P, X = res["table1"], TABLE1_PRINTED, PAPER_TABLE1_EXTRA
     V_at = disp("V", o["V"], "kN")
     spec = [
@@ -387,8 +388,15 @@ def table1_rows(res: dict) -> list[list[str]]:
     rows = []
     for label, name, model_si, paper_si, unit, note in spec:
         mv, pv = disp(name, model_si, unit), disp(name, paper_si, unit)
-        rows.append([label, f"{num(mv)} {unit}", f"{paper_num(pv)} {unit}", rel(mv, pv), note])
+        rows.append({"quantity": label, "name": name, "unit": unit, "model": mv, "paper": pv,
+                     "relative_difference": (mv - pv) / pv, "note": note})
     return rows
+
+
+def table1_rows(res: dict) -> list[list[str]]:
+    """Table 1 as Markdown cells."""
+    return [[r["quantity"], f"{num(r['model'])} {r['unit']}", f"{paper_num(r['paper'])} {r['unit']}",
+             rel(r["model"], r["paper"]), r["note"]] for r in table1_data(res)]
 
 
 def weights_note() -> str:
@@ -400,7 +408,7 @@ def weights_note() -> str:
             f"{num(TABLE1['B_T'] / 1e3)} kN).")
 
 
-def render_page(res: dict, elapsed: float) -> str:
+def render_page(res: dict) -> str:
     PS, R = PAPER_STATES, TABLE1["R"]
     o, tr = res["table1"], res["traction"]
     kN = lambda v: disp("H", v, "kN")  # noqa: E731
@@ -602,7 +610,7 @@ def render_page(res: dict, elapsed: float) -> str:
         f"Data: [`{FILES['discrete']}.csv`]({FILES['discrete']}.csv).\n")
 
     add("---\n")
-    add(f"Generated in {elapsed:.1f} s. Files: " + ", ".join(f"`{n}`" for n in expected_files() if n != PAGE) + ".\n")
+    add("Files: " + ", ".join(f"`{n}`" for n in expected_files() if n != PAGE) + ".\n")
     return "\n".join(L)
 
 
@@ -623,8 +631,11 @@ def write_outputs(res: dict, out: Path) -> None:
     def save_csv(stem: str, df) -> None:
         write_text_atomic(out / f"{stem}.csv", df.to_csv(index=False, float_format="%.10g", lineterminator="\n"))
 
-    def save_png(stem: str, fig) -> None:
-        fig.tight_layout()
+    def save_png(stem: str, fig, right_axis: bool = False, wspace: float = 0.2) -> None:
+        # fixed margins in inches: tight_layout would cost an extra draw of every figure
+        w, h = fig.get_size_inches()
+        fig.subplots_adjust(left=0.75 / w, right=1.0 - (0.8 if right_axis else 0.2) / w,
+                            bottom=0.6 / h, top=1.0 - 0.4 / h, wspace=wspace)
         save_figure_atomic(fig, out / f"{stem}.png", dpi=100)
 
     PS = PAPER_STATES
@@ -648,7 +659,7 @@ def write_outputs(res: dict, out: Path) -> None:
     axH.scatter(*zip(*ptsH), label="paper (text), K = 1 and 2", **PAPER_MARK)
     axV.scatter(*zip(*ptsV), label="paper (text), K = 1 and 2", **PAPER_MARK)
     axV.axhline(0.0, color="0.6", lw=0.8)
-    for ax, q in ((axH, "$H/F_t$"), (axV, "$V/F_t$")):
+    for ax, q in ((axH, "H/F_t"), (axV, "V/F_t")):
         ax.set_xlabel("depth ratio d/R [-]")
         ax.set_ylabel(f"{q} [-]")
         ax.set_xlim(0, 2)
@@ -656,7 +667,7 @@ def write_outputs(res: dict, out: Path) -> None:
         ax.legend(fontsize=8)
     axH.set_title("Vu et al. 2017, Figure 5: tractive thrust ratio")
     axV.set_title("Vu et al. 2017, Figure 5: down thrust ratio")
-    save_png(FILES["fig5"], fig)
+    save_png(FILES["fig5"], fig, wspace=0.22)
 
     # Figure 6
     df = pd.DataFrame(res["fig6_rows"], columns=["d_over_R", "K", "H_over_F_t", "V_over_F_t"])
@@ -664,29 +675,29 @@ def write_outputs(res: dict, out: Path) -> None:
     fig = Figure(figsize=(13, 4.2))
     axes = fig.subplots(1, 3, sharey=True)
     for ax, (x, g), tag in zip(axes, df.groupby("d_over_R"), "abc"):
-        ax.plot(g.K, g.H_over_F_t, lw=2, label="$H/F_t$")
-        ax.plot(g.K, g.V_over_F_t, lw=2, label="$V/F_t$")
+        ax.plot(g.K, g.H_over_F_t, lw=2, label="H/F_t")
+        ax.plot(g.K, g.V_over_F_t, lw=2, label="V/F_t")
         pts = [(K, v) for q in ("H", "V") for K, v in zip((1.0, 2.0), PS["fig6"][x][q]) if v is not None]
         ax.scatter(*zip(*pts), label="paper (text)", **PAPER_MARK)
         ax.axhline(0.0, color="0.6", lw=0.8)
         ax.set_title(f"Vu et al. 2017, Figure 6({tag}): d/R = {x:g}")
-        ax.set_xlabel(r"force ratio $K = k_R/k_\theta$ [-]")
+        ax.set_xlabel("force ratio K = k_R/k_θ [-]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    axes[0].set_ylabel("$H/F_t$, $V/F_t$ [-]")
-    save_png(FILES["fig6"], fig)
+    axes[0].set_ylabel("H/F_t, V/F_t [-]")
+    save_png(FILES["fig6"], fig, wspace=0.06)
 
     # Figure 9a
     df = pd.DataFrame(res["fig9a_rows"], columns=["d_over_R", "theta_m_deg"])
     save_csv(FILES["fig9a"], df)
     fig = Figure(figsize=(6, 4.5))
     ax = fig.subplots()
-    ax.plot(df.d_over_R, df.theta_m_deg, lw=2, label=r"$\theta_m = \arccos(1 - d/R)$")
+    ax.plot(df.d_over_R, df.theta_m_deg, lw=2, label="θ_m = arccos(1 − d/R)")
     ax.scatter([1.0, 2.0], [PS["fig9a"]["theta_m_deg_at_1"], PS["fig9a"]["theta_m_deg_at_2"]],
                label="paper (text)", **PAPER_MARK)
     ax.axvline(TABLE1["d"] / TABLE1["R"], color="C3", ls="--", lw=1, label="Table 1, d = 0.3 m")
     ax.set_xlabel("depth ratio d/R [-]")
-    ax.set_ylabel(r"exit angle $\theta_m$ [deg]")
+    ax.set_ylabel("exit angle θ_m [deg]")
     ax.set_xlim(0, 2)
     ax.set_ylim(0, 185)
     ax.grid(alpha=0.3)
@@ -701,16 +712,16 @@ def write_outputs(res: dict, out: Path) -> None:
     ax = fig.subplots()
     for i, (x, g) in enumerate(df.groupby("d_over_R")):
         c = f"C{i}"
-        ax.plot(g.theta_deg, kN(g.f_theta_N), color=c, lw=1.8, label=rf"$f_\theta$, d/R = {x:g} (d = {x * TABLE1['R']:g} m)")
+        ax.plot(g.theta_deg, kN(g.f_theta_N), color=c, lw=1.8, label=f"f_θ, d/R = {x:g} (d = {x * TABLE1['R']:g} m)")
         ax.plot(g.theta_deg, kN(g.f_R_N), color=c, lw=1.8, ls="--")
-    ax.plot([], [], color="k", ls="--", label=rf"$f_R$ (dashed) = $K f_\theta$, K = {K18:g}")
+    ax.plot([], [], color="k", ls="--", label=f"f_R (dashed) = K·f_θ, K = {K18:g}")
     ax.axvline(PS["fig9b"]["theta_deg_of_max_deep"], color="0.5", lw=0.8, ls=":")
-    ax.set_xlabel(r"angle from entry $\theta$ [deg]")
+    ax.set_xlabel("angle from entry θ [deg]")
     ax.set_ylabel("tool force of one cutter [kN]")
     ax.set_xlim(0, 180)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7.5)
-    ax.set_title(r"Vu et al. 2017, Figure 9(b): tool forces $f_\theta$, $f_R$ (Table 1)")
+    ax.set_title("Vu et al. 2017, Figure 9(b): tool forces f_θ, f_R of one cutter (Table 1)")
     save_png(FILES["fig9b"], fig)
 
     # Figure 9c, 10, 11 share the sweep
@@ -740,13 +751,13 @@ def write_outputs(res: dict, out: Path) -> None:
     save_csv(FILES["fig10"], df)
     fig = Figure(figsize=(6.5, 4.5))
     ax = fig.subplots()
-    ax.plot(df.d_m, df.T_kNm, lw=2, label="$T = F_t R$")
+    ax.plot(df.d_m, df.T_kNm, lw=2, label="T = F_t·R")
     ax.scatter([2 * TABLE1["R"]], [PS["fig10"]["T_at_2R"] * kNm], label="paper (text), d = 2R", **PAPER_MARK)
     ax.scatter([TABLE1["d"]], [TABLE1_PRINTED["T"] * kNm], marker="s", color="C3", zorder=6,
                label="paper, Table 1")
     ax.set_xlabel("cutting depth d [m]")
     ax.set_ylabel("drum torque T [kN m]")
-    ax.set_xlim(0, 2 * TABLE1["R"])
+    ax.set_xlim(0, 2 * TABLE1["R"] * 1.03)
     ax.grid(alpha=0.3)
     ax.legend()
     ax.set_title("Vu et al. 2017, Figure 10: torque (Table 1)")
@@ -760,9 +771,9 @@ def write_outputs(res: dict, out: Path) -> None:
     fig = Figure(figsize=(7.5, 4.8))
     ax = fig.subplots()
     ax2 = ax.twinx()
-    l1 = ax.plot(df.d_m, df.P_r_kW, lw=2, color="C0", label="net power $P_r$ [kW]")
-    l2 = ax.plot(df.d_m, df.P_H_kW, lw=2, color="C1", label="thrust power $P_H$ [kW]")
-    l3 = ax2.plot(df.d_m, df.Q_kW_per_m2, lw=2, color="C2", label="power density $Q$ [kW/m²] (right axis)")
+    l1 = ax.plot(df.d_m, df.P_r_kW, lw=2, color="C0", label="net power P_r [kW]")
+    l2 = ax.plot(df.d_m, df.P_H_kW, lw=2, color="C1", label="thrust power P_H [kW]")
+    l3 = ax2.plot(df.d_m, df.Q_kW_per_m2, lw=2, color="C2", label="power density Q [kW/m²] (right axis)")
     d2R = 2 * TABLE1["R"]
     mark = {**PAPER_MARK, "linewidths": 2.0}
     for col, y in (("C0", p11["P_r_at_2R"] * kW), ("C1", p11["P_H_at_2R"] * kW)):
@@ -777,12 +788,12 @@ def write_outputs(res: dict, out: Path) -> None:
     ax2.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
     ax.legend(handles=[*l1, *l2, *l3, h4], fontsize=8, loc="upper left")
-    ax.set_title("Vu et al. 2017, Figure 11: $P_H$, $Q$ and $P_r$ (Table 1)")
-    save_png(FILES["fig11"], fig)
+    ax.set_title("Vu et al. 2017, Figure 11: P_H, Q and P_r (Table 1)")
+    save_png(FILES["fig11"], fig, right_axis=True)
 
     # Table 1
-    tbl = pd.DataFrame(table1_rows(res), columns=["quantity", "model", "paper", "relative_difference", "note"])
-    save_csv(TABLE_CSV, tbl)
+    tbl = pd.DataFrame(table1_data(res))
+    save_csv(Path(TABLE_CSV).stem, tbl)
 
     # Traction: H and D_p against U
     tr = res["traction"]
@@ -796,10 +807,10 @@ def write_outputs(res: dict, out: Path) -> None:
     save_csv(FILES["traction"], df)
     fig = Figure(figsize=(7, 4.8))
     ax = fig.subplots()
-    ax.plot(df.U_m_per_h, df.H_kN, lw=2, color="k", label="$H$ needed by the drum")
+    ax.plot(df.U_m_per_h, df.H_kN, lw=2, color="k", label="H needed by the drum")
     for i, (C_T, c) in enumerate(tr["cases"].items()):
         col = f"C{i}"
-        ax.plot(df.U_m_per_h, df[f"D_p_kN_C_T_{C_T:g}"], lw=2, color=col, label=f"$D_p$ of the tracks, $C_T$ = {C_T:g}")
+        ax.plot(df.U_m_per_h, df[f"D_p_kN_C_T_{C_T:g}"], lw=2, color=col, label=f"D_p of the tracks, C_T = {C_T:g}")
         ax.scatter([c["U_star"] * mph], [kN(c["H_star"])], color=col, zorder=6)
         ax.annotate(f"H = D_p at U* = {c['U_star'] * mph:.0f} m/h", (c["U_star"] * mph, kN(c["H_star"])),
                     textcoords="offset points", xytext=(-20, 10), ha="right", fontsize=8, color=col)
@@ -847,7 +858,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     res = compute()
     write_outputs(res, out)
-    page = render_page(res, time.perf_counter() - t0)
+    page = render_page(res)
     write_text_atomic(out / PAGE, page)
     tr = res["traction"]
     lo = tr["cases"][C_T_DESIGN]
