@@ -13,7 +13,7 @@ import json
 import math
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +44,15 @@ class Variable:
 
 
 @dataclass(frozen=True)
+class FrontSpec:
+    """A front a study asks for: its objectives, and limits re-set for it (SI)."""
+
+    objectives: tuple[str, ...]
+    limits: Mapping[str, float] = field(default_factory=dict)
+    points: int | None = None
+
+
+@dataclass(frozen=True)
 class Study:
     name: str
     law: str
@@ -52,7 +61,7 @@ class Study:
     constraints: tuple[str, ...]  # the groups switched on
     limits: Mapping[str, float]
     objective: tuple[str, ...] = ("mass", "T_act")
-    fronts: tuple[tuple[str, ...], ...] = ()
+    fronts: tuple[FrontSpec, ...] = ()
     front_points: int = 25
     source: str = ""  # the text it was read from (for the hash)
     path: str = ""
@@ -104,7 +113,9 @@ class Study:
                           for k, v in self.variables.items()},
             "constraints": {g: {k: self.limits[k] for k in GROUP_LIMITS[g] if k in self.limits}
                             for g in self.constraints},
-            "pareto": {"fronts": [list(f) for f in self.fronts], "points": self.front_points},
+            "pareto": {"points": self.front_points,
+                       "front": [{"objectives": list(f.objectives), "limits": dict(f.limits),
+                                  **({"points": f.points} if f.points else {})} for f in self.fronts]},
         }
 
     @classmethod
@@ -171,20 +182,30 @@ class Study:
             if group not in groups:
                 groups.append(group)
         pareto = dict(data.get("pareto", {}))
-        _only(pareto, ("fronts", "points"), "pareto")
-        fronts = tuple(tuple(f) for f in pareto.get("fronts", ()))
-        for front in fronts:
-            if not 2 <= len(front) <= 3:
-                raise InputError(f"pareto.fronts: {list(front)} must name 2 or 3 objectives")
-            for name in front:
-                _check_objective(name, "pareto.fronts")
-        points = pareto.get("points", 25)
-        if not isinstance(points, int) or not 3 <= points <= 500:
-            raise InputError(f"pareto.points={points!r}: out of range, valid is integer 3 <= points <= 500")
+        _only(pareto, ("front", "points"), "pareto")
+        points = _points(pareto.get("points", 25), "pareto.points")
+        fronts = []
+        for k, spec in enumerate(pareto.get("front", ())):
+            key = f"pareto.front[{k}]"
+            if not isinstance(spec, Mapping):
+                raise InputError(f"{key}: expected a table with objectives (and limits, points)")
+            _only(spec, ("objectives", "limits", "points"), key)
+            objectives = tuple(spec.get("objectives", ()))
+            if not 2 <= len(objectives) <= 3:
+                raise InputError(f"{key}.objectives: {list(objectives)} must name 2 or 3 objectives")
+            for name in objectives:
+                _check_objective(name, f"{key}.objectives")
+            front_limits = {}
+            for lim, value in dict(spec.get("limits", {})).items():
+                if lim not in limits:
+                    raise InputError(f"{key}.limits.{lim}: not a limit of an enabled constraint")
+                front_limits[lim] = _parse_checked(lim, value, f"{key}.limits.{lim}")
+            fronts.append(FrontSpec(objectives, front_limits,
+                                    _points(spec["points"], f"{key}.points") if "points" in spec else None))
 
         study = cls(name=head.get("name", Path(path).stem or "study"), law=law, parameters=parameters,
                     variables=variables, constraints=tuple(groups), limits=limits, objective=objective,
-                    fronts=fronts, front_points=points, source=source, path=path)
+                    fronts=tuple(fronts), front_points=points, source=source, path=path)
         study.validate()
         return study
 
@@ -203,6 +224,12 @@ class Study:
             for lim in GROUP_LIMITS[group]:
                 if lim not in self.limits:
                     raise InputError(f"constraints.{group}.{lim}: missing limit ({quantity(lim).label})")
+
+
+def _points(value, where: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not 3 <= value <= 500:
+        raise InputError(f"{where}={value!r}: out of range, valid is integer 3 <= points <= 500")
+    return value
 
 
 def _only(spec: Mapping, allowed, where: str) -> None:

@@ -14,12 +14,14 @@ gives, eliminating the ballast M_b,
     mass = c0 + a*M_r + Ws/(g*(1-beta_b)),
     c0 = M_v0*(1 - (1-beta_v)/(1-beta_b)),   a = 1 + (beta_r-1)/(1-beta_b),
 
-a posynomial plus the constant c0 (a*M_r joins c0 when R is a constant). The GP minimises the
+a posynomial plus the constant c0 (a*M_r joins c0 when R and B are both constants). The GP minimises the
 posynomial part and :func:`gp_bound` adds the constant back. Without ballast >= 0, the mass
 variable's lower bound (both ``Ws >= posynomial``, not GP) and the pitching moment (which alone
 uses X1), the GP is a relaxation of the sizing problem at that (m, n, x): its optimum, found
 globally by Clarabel in log space, is a lower bound on the NLP's optimum there, and equals it when
-the dropped constraints are inactive at the NLP's optimum.
+the dropped constraints are inactive at the NLP's optimum. (``include_ballast_min=True`` puts
+back ballast >= 0, exactly where it is GP-compatible and otherwise as a monomial relaxation:
+a tighter bound.)
 
 :func:`bound_sweep` solves the GP over a sweep of x at the integers of an Ipopt optimum and reports
 the gap between Ipopt's mass and the bound. cvxpy is imported on call only.
@@ -45,7 +47,8 @@ DROPPED = ("ballast.min", "pitching_moment.front", "pitching_moment.rear")
 CONTINUOUS = ("R", "B", "U", "f", "d", "T_act")
 HANDLED = CONTINUOUS + ("m", "n", "mass", "X1")
 # Relative tolerance of a constraint that is a constant at fixed (m, n, x), e.g. R = d/x at a bound.
-CONSTANT_RTOL = 1e-9
+# Ipopt relaxes bounds by 1e-8 relative (bound_relax_factor): its optimum may sit that far outside.
+CONSTANT_RTOL = 1e-6
 SOLVED = ("optimal", "optimal_inaccurate")
 
 
@@ -130,16 +133,6 @@ class _Poly:
 
     def value(self, values: Mapping[str, float]) -> float:
         return sum(c * math.prod(values[v] ** e for v, e in k) for k, c in self.terms.items())
-
-    def expression(self, variables: Mapping[str, Any], terms: Iterable[tuple] | None = None, sign: float = 1.0):
-        """The cvxpy expression of the chosen terms (all by default), each coefficient times `sign`."""
-        out = None
-        for k in (self.terms if terms is None else terms):
-            e = sign * self.terms[k]
-            for v, p in k:
-                e = e * (variables[v] if p == 1.0 else variables[v] ** p)
-            out = e if out is None else out + e
-        return out
 
     def __repr__(self):
         def term(k, c):
@@ -296,6 +289,34 @@ def _rows(study: Study, ns: Mapping[str, Any], include_ballast_min: bool) -> lis
     return rows
 
 
+def _ballast_floor(study: Study, ns: Mapping[str, Any], x: float) -> _Poly | None:
+    """A GP relaxation of ballast >= 0 for beta_r > 1 (violation form, <= 0 when it holds).
+
+    M_b >= 0 is Ws/g >= (1-beta_v)*M_v0 - (beta_r-1)*M_r: a monomial >= a signed sum, not GP.
+    Every design in the box has M_r <= M_r_max (M_r = rho_r_eq*pi*R^2*B at the largest R and B the
+    bounds allow at this x), so M_b >= 0 implies Ws/g >= (1-beta_v)*M_v0 - (beta_r-1)*M_r_max,
+    a monomial inequality. None when M_r has no finite largest value.
+    """
+    p = {**study.parameters}
+    upper = {}
+    for name in ("R", "B"):
+        if name in study.variables:
+            upper[name] = study.variables[name].upper
+    if "R" in study.variables and "d" in study.variables:
+        upper["R"] = min(upper["R"], study.variables["d"].upper / x)
+    M_r = _Poly.of(ns["M_r"])
+    try:
+        M_r_max = M_r.value(upper)
+    except KeyError:
+        return None
+    if not math.isfinite(M_r_max):
+        return None
+    beta_b = p["rho_water"] / p["rho_ballast"]
+    M_b_upper = (ns["W_minus_B_T"] / p["g"] - (1.0 - p["beta_v"]) * p["M_v0"]
+                 - (1.0 - p["beta_r"]) * M_r_max) / (1.0 - beta_b)
+    return -M_b_upper
+
+
 def _split(name: str, viol: _Poly) -> tuple[list[tuple], tuple | None] | None:
     """Sort a row `viol <= 0` into posynomial <= monomial: (positive keys, negative key).
 
@@ -320,8 +341,9 @@ def gp_bound(study: Study, m: int, n: int, x: float, *, include_ballast_min: boo
     ``Ws = W - B_T``, which replaces the mass. Returns ``value`` = c0 + the GP's optimum (see the
     module docstring), nan when the GP is infeasible or fails. The GP minimises the mass alone, so
     ``design['T_act']`` is any feasible rating, not the least one. ``include_ballast_min`` adds
-    ballast >= 0 where it happens to be GP-compatible (M_r a constant, i.e. R = d/x and B both
-    fixed; or beta_r < 1) and leaves it out otherwise. ``drop`` names further rows to leave out
+    ballast >= 0 exactly where it is GP-compatible (M_r a constant, i.e. R = d/x and B both
+    fixed; or beta_r < 1) and otherwise its monomial relaxation (see :func:`_ballast_floor`), a
+    tighter bound than leaving it out; the default leaves it out, as the bound is specified. ``drop`` names further rows to leave out
     (the result is still a lower bound). ``cache``: a dict shared between calls on one study
     (``bound_sweep`` passes one): the GP is compiled once per sign structure, with its
     coefficients as cvxpy parameters (DPP), and re-solved with new values. Raises
@@ -355,7 +377,9 @@ def gp_bound(study: Study, m: int, n: int, x: float, *, include_ballast_min: boo
         if name in drop:
             continue
         if name == "ballast.min" and len([c for c in viol.terms.values() if c < 0]) > 1:
-            continue  # ballast >= 0 with M_r varying: not GP, left out (the default leaves it out always)
+            viol = _ballast_floor(study, ns, x)  # M_r varies: its relaxation with M_r at its largest
+            if viol is None:
+                continue
         if viol.is_constant:
             c = viol.constant
             if c > CONSTANT_RTOL * scale:
@@ -499,7 +523,7 @@ def bound_sweep(study: Study, result, ratios: Sequence[float] | None = None, poi
     if ratios is None:
         lo, hi = x_range(study)
         ratios = np.linspace(lo, hi, points)
-    xs = sorted({float(x) for x in ratios} | {x_opt})
+    xs = sorted({float(x) for x in ratios if abs(x - x_opt) > 1e-6 * x_opt} | {x_opt})
     cache: dict = {}
     bounds = {x: gp_bound(study, m, n, x, include_ballast_min=include_ballast_min, cache=cache) for x in xs}
     rows = tuple(BoundRow(x, b.value, b.status) for x, b in bounds.items())

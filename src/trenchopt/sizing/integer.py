@@ -11,7 +11,7 @@ import heapq
 import itertools
 import math
 from collections import Counter
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 from .problem import NLPSolution, SizingProblem
@@ -82,12 +82,16 @@ def enumerate_integers(problem: SizingProblem, weights: Mapping[str, float], eps
 
 
 def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=None, elastic=False,
-                     start: NLPSolution | None = None) -> IntegerOptimum:
+                     start: NLPSolution | None = None,
+                     extra_starts: Sequence[NLPSolution] = ()) -> IntegerOptimum:
     """Best-first branch-and-bound over m and n, each node an Ipopt solve of the relaxation on its box.
 
     A node is pruned when its relaxation is infeasible or no better than the incumbent; the
     relaxation bounds its subtree where Ipopt finds the relaxation's global optimum, which the
-    tests check against enumeration.
+    tests check against enumeration. Children start from their parent's solution; a warm-started
+    root is also solved from the study's cold start (and from `extra_starts`, e.g. a front's
+    anchors) and the best kept, so that a warm start carried along a front cannot hold the
+    search in a basin that is no longer the best.
     """
     names = integer_names(problem)
     result = IntegerOptimum(None, {})
@@ -107,6 +111,12 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         fixed = {k: lo for k, (lo, hi) in box.items() if lo == hi}
         free = {k: b for k, b in box.items() if b[0] != b[1]}
         sol = _solve(problem, result, parent, weights=weights, fixed=fixed, box=free, eps=eps, elastic=elastic)
+        if box is root:  # the root also from the cold start and any other starts: other basins
+            for other in [None, *(extra_starts or ())] if start is not None else extra_starts or ():
+                alt = _solve(problem, result, other, weights=weights, fixed=fixed, box=free, eps=eps,
+                             elastic=elastic)
+                if alt.success and (not sol.success or alt.f < sol.f - _tie(sol.f)):
+                    sol = alt
         result.nodes += 1
         if not sol.success or sol.f >= best - _tie(best):
             continue

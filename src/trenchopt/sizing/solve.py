@@ -32,9 +32,12 @@ def optimize(study: Study, method: str = "branch_and_bound", problem: SizingProb
 
 def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str = "branch_and_bound",
                         problem: SizingProblem | None = None, eps: Mapping[str, float] | None = None,
-                        start: NLPSolution | None = None, diagnose_failure: bool = True):
+                        start: NLPSolution | None = None, extra_starts: Sequence[NLPSolution] = (),
+                        polish: Sequence[str] = (), diagnose_failure: bool = True):
     """Minimise `objective` lexicographically over exact integers, with J_k <= eps[k] for the
-    bounded objectives (a Pareto sub-problem). Returns (result, final NLP solution or None)."""
+    bounded objectives (a Pareto sub-problem); then minimise each of `polish` in turn at the
+    final integer choice (one NLP each: a cheap tie-break of the continuous variables).
+    Returns (result, final NLP solution or None)."""
     if method not in METHODS:
         raise InputError(f"method={method!r}: valid are {', '.join(METHODS)}")
     t0 = time.perf_counter()
@@ -42,11 +45,16 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
     search = METHODS[method]
     bounds: dict[str, float] = dict(eps or {})
     stages: list[IntegerOptimum] = []
+    names: list[str] = []
     candidates = None
     for name in objective:
-        options = {"candidates": candidates} if method == "enumerate" else {"start": start}
+        if stages and _bound_tight(problem, stages[-1].solution, name, eps):
+            continue  # on its epsilon with a positive multiplier: this stage would return the same point
+        options = ({"candidates": candidates} if method == "enumerate"
+                   else {"start": start, "extra_starts": extra_starts})
         stage = search(problem, {name: 1.0}, eps=dict(bounds) or None, **options)
         stages.append(stage)
+        names.append(name)
         if stage.solution is None:
             break
         scale = problem.objective_scale[problem.objectives.index(name)]
@@ -66,9 +74,16 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
     notes = []
     final_stage = stages[-1] if stages[-1].solution is not None else stages[-2]
     if stages[-1].solution is None:
-        notes.append(f"stage '{objective[len(stages) - 1]}' failed "
-                     f"({dict(stages[-1].statuses)}); the result is the previous stage's optimum")
+        notes.append(f"stage '{names[-1]}' failed ({dict(stages[-1].statuses)}); "
+                     "the result is the previous stage's optimum")
     final, integers = final_stage.solution, final_stage.integers
+    for name in polish:
+        polished = problem.solve({name: 1.0}, fixed=integers, eps=bounds, start=final)
+        solver["solves"] += 1
+        if polished.success:
+            final = polished
+            value = polished.f * problem.objective_scale[problem.objectives.index(name)]
+            bounds[name] = value + LEXICOGRAPHIC_RTOL * max(abs(value), 1e-12)
     primary = problem.solve({objective[0]: 1.0}, fixed=integers, eps=eps, start=final)
     solver["solves"] += 1
     if not primary.success:
@@ -77,6 +92,14 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
     result = _result(problem, study, objective, final, primary, solver, notes)
     result.solver["wall_time"] = time.perf_counter() - t0
     return result, final
+
+
+def _bound_tight(problem: SizingProblem, sol: NLPSolution, name: str, eps) -> bool:
+    """True when objective `name` sits on its epsilon bound with a positive multiplier at `sol`:
+    it cannot improve without worsening an earlier objective (the point is Pareto optimal in it)."""
+    if not eps or name not in eps:
+        return False
+    return bool(sol.lam_g[problem.n_rows + problem.objectives.index(name)] > 1e-9)
 
 
 def _failure(study: Study, objective, solver: dict, failed: IntegerOptimum) -> SizingResult:
