@@ -115,6 +115,92 @@ def check(study, pairs, as_json):
     return _exit_status(result)
 
 
+_FORMATS = click.option("--format", "formats", default="html,md,pdf", show_default=True,
+                        help="Report formats, comma-separated: html, md, pdf (data as CSV and JSON always).")
+
+
+def _formats(text: str) -> tuple[str, ...]:
+    chosen = tuple(f.strip().lower() for f in text.split(",") if f.strip())
+    bad = [f for f in chosen if f not in ("html", "md", "pdf")]
+    if bad or not chosen:
+        raise InputError(f"--format {text!r}: valid formats are html, md, pdf (comma-separated)")
+    return chosen
+
+
+@cli.command()
+@click.argument("study", metavar="STUDY.toml")
+@click.option("--out", "out", required=True, type=click.Path(file_okay=False), help="Output directory.")
+@click.option("--resume", is_flag=True, help="Continue an interrupted sweep from its checkpoint.")
+@click.option("--points", type=click.IntRange(3, 500), default=None, help="Points per front (default: the study's).")
+@_FORMATS
+@_METHOD
+@click.option("--progress/--no-progress", default=None, help="Progress bar (default: on a terminal only).")
+def pareto(study, out, resume, points, formats, method, progress):
+    """The study's Pareto fronts: data (CSV, JSON) and the Pareto report in every format."""
+    from pathlib import Path
+
+    from .pareto import compute_front, front_name, write_front_data
+
+    s = _load_study(study)
+    if not s.fronts:
+        raise InputError(f"{study}: the study names no [[pareto.front]]")
+    chosen = _formats(formats)
+    from .report import write_report
+
+    for spec in s.fronts:
+        name = front_name(spec.objectives)
+        target = Path(out) / name
+        front = compute_front(s.with_limits(**spec.limits), spec.objectives, points or spec.points,
+                              checkpoint=target / "checkpoint.jsonl", resume=resume, progress=progress,
+                              method=method)
+        write_front_data(front, target)
+        write_report(front, target, formats=chosen)
+        click.echo(f"{front}\n  -> {target}/")
+    return 0
+
+
+@cli.command()
+@click.argument("source", metavar="STUDY.toml|RESULT.json")
+@click.option("--out", "out", required=True, type=click.Path(file_okay=False), help="Output directory.")
+@_FORMATS
+@click.option("--compare/--no-compare", default=True, show_default=True,
+              help="Set the study's [compare] design (e.g. the paper's machine) beside the optimum.")
+def report(source, out, formats, compare):
+    """A design-review report: of a study's optimum, or of a result saved as JSON."""
+    from .report import write_report
+
+    chosen = _formats(formats)
+    compared = None
+    if source.endswith(".json"):
+        result = _load_result(source)
+    else:
+        from .sizing.solve import check, optimize
+
+        s = _load_study(source)
+        result = optimize(s)
+        if compare and s.compare:
+            label, design = s.compare
+            compared = (label, check(s, design))
+        from .report.atomic import write_text_atomic
+
+        write_text_atomic(f"{out}/result.json", result.to_json())
+    for path in write_report(result, out, formats=chosen, compare=compared):
+        click.echo(str(path))
+    return _exit_status(result)
+
+
+def _load_result(path: str):
+    from .sizing.result import SizingResult
+
+    try:
+        with open(path) as fh:
+            return SizingResult.from_dict(json.load(fh))
+    except OSError as err:
+        raise InputError(f"{path}: cannot read ({err.strerror})") from None
+    except (ValueError, KeyError, TypeError) as err:
+        raise InputError(f"{path}: not a trenchopt result JSON ({err})") from None
+
+
 def _exit_status(result) -> int:
     return {"optimal": 0, "feasible": 0, "infeasible": 3}.get(result.status, 4)
 

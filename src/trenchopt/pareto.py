@@ -138,6 +138,32 @@ class Front:
         return head
 
 
+def front_name(objectives: Sequence[str]) -> str:
+    """A file-system name for a front: front_mass_vs_vdot."""
+    return "front_" + "_vs_".join(o.lstrip("-") for o in objectives)
+
+
+def write_front_data(front: Front, directory: str | os.PathLike) -> list[Path]:
+    """The front's points as CSV and JSON (summary, points), each written atomically."""
+    from .report.atomic import write_text_atomic
+
+    directory = Path(directory)
+    frame = front.to_frame()
+    csv = write_text_atomic(directory / "points.csv", frame.to_csv())
+    data = {"summary": _json_safe(front.summary()), "points": [r.to_dict() for r in front.results],
+            "kinds": front.kinds, "eps": front.eps}
+    js = write_text_atomic(directory / "front.json", json.dumps(data, indent=1))
+    return [csv, js]
+
+
+def _json_safe(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    return obj
+
+
 def _anchor_order(objectives: Sequence[str], k: int) -> list[str]:
     return [objectives[k]] + [o for j, o in enumerate(objectives) if j != k]
 
@@ -190,15 +216,19 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
         raise InputError(f"front {list(objectives)}: the anchor optimum of {failed[0]} is "
                          f"{results[objectives.index(failed[0])].status}; the study has no front")
     grid = _grid(results, objectives, points)
+    incumbent = None
     bar = _progress(len(grid), progress, " vs ".join(objectives))
     for eps in grid:
         i = len(results)
         r = record.get(i)
         if r is None:
             r, sol = solve_lexicographic(study, objectives, method=method, problem=problem, eps=eps, polish=ties,
-                                         start=start, extra_starts=anchor_solutions, diagnose_failure=False)
+                                         start=start, extra_starts=anchor_solutions, incumbent=incumbent,
+                                         diagnose_failure=False)
             start = sol or start
             record.put(i, "sweep", eps, r)
+        if r.success:
+            incumbent = {k: int(round(r.design[k])) for k in ("m", "n") if k in study.variables}
         results.append(r)
         kinds.append("sweep")
         epss.append(eps)

@@ -26,7 +26,7 @@ from .units import parse_value
 
 INTEGERS = ("m", "n")
 OBJECTIVE_NAMES = ("mass", "T_act", "P_T", "E_s", "E_sT", "-vdot")
-SECTIONS = ("study", "parameters", "variables", "constraints", "pareto")
+SECTIONS = ("study", "parameters", "variables", "constraints", "pareto", "compare")
 
 
 @dataclass(frozen=True)
@@ -63,6 +63,7 @@ class Study:
     objective: tuple[str, ...] = ("mass", "T_act")
     fronts: tuple[FrontSpec, ...] = ()
     front_points: int = 25
+    compare: tuple[str, Mapping[str, Any]] | None = None  # (label, design) a report sets beside the optimum
     source: str = ""  # the text it was read from (for the hash)
     path: str = ""
 
@@ -203,9 +204,20 @@ class Study:
             fronts.append(FrontSpec(objectives, front_limits,
                                     _points(spec["points"], f"{key}.points") if "points" in spec else None))
 
+        compare = None
+        if "compare" in data:
+            spec = dict(data["compare"])
+            _only(spec, ("label", "design"), "compare")
+            design = dict(spec.get("design", {}))
+            for name, value in design.items():
+                if name not in INPUTS and name != "T_act":
+                    raise InputError(f"compare.design.{name}: unknown variable")
+                _parse_checked(name, value, f"compare.design.{name}")
+            compare = (str(spec.get("label", "compared design")), design)
+
         study = cls(name=head.get("name", Path(path).stem or "study"), law=law, parameters=parameters,
                     variables=variables, constraints=tuple(groups), limits=limits, objective=objective,
-                    fronts=tuple(fronts), front_points=points, source=source, path=path)
+                    fronts=tuple(fronts), front_points=points, compare=compare, source=source, path=path)
         study.validate()
         return study
 

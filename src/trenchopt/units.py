@@ -22,7 +22,7 @@ def registry():
     import pint
 
     ureg = pint.UnitRegistry()
-    ureg.define("PS = 735.49875 * watt = metric_horsepower")
+    ureg.define("PS = metric_horsepower")  # 75 kgf m/s = 735.49875 W
     ureg.define("rev = turn")
     return ureg
 

@@ -82,8 +82,8 @@ def enumerate_integers(problem: SizingProblem, weights: Mapping[str, float], eps
 
 
 def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=None, elastic=False,
-                     start: NLPSolution | None = None,
-                     extra_starts: Sequence[NLPSolution] = ()) -> IntegerOptimum:
+                     start: NLPSolution | None = None, extra_starts: Sequence[NLPSolution] = (),
+                     incumbent: Mapping[str, int] | None = None) -> IntegerOptimum:
     """Best-first branch-and-bound over m and n, each node an Ipopt solve of the relaxation on its box.
 
     A node is pruned when its relaxation is infeasible or no better than the incumbent; the
@@ -91,7 +91,8 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     tests check against enumeration. Children start from their parent's solution; a warm-started
     root is also solved from the study's cold start (and from `extra_starts`, e.g. a front's
     anchors) and the best kept, so that a warm start carried along a front cannot hold the
-    search in a basin that is no longer the best.
+    search in a basin that is no longer the best. `incumbent`: an integer choice solved first
+    (a front's previous point), whose value prunes from the start.
     """
     names = integer_names(problem)
     result = IntegerOptimum(None, {})
@@ -104,6 +105,10 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     counter = itertools.count()
     heap = [(-math.inf, next(counter), root, start)]
     best = math.inf
+    if incumbent:
+        first = _solve(problem, result, start, weights=weights, fixed=dict(incumbent), eps=eps, elastic=elastic)
+        if first.success:
+            best, result.solution, result.integers = first.f, first, dict(incumbent)
     while heap:
         bound, _, box, parent = heapq.heappop(heap)
         if bound >= best - _tie(best):

@@ -33,7 +33,8 @@ def optimize(study: Study, method: str = "branch_and_bound", problem: SizingProb
 def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str = "branch_and_bound",
                         problem: SizingProblem | None = None, eps: Mapping[str, float] | None = None,
                         start: NLPSolution | None = None, extra_starts: Sequence[NLPSolution] = (),
-                        polish: Sequence[str] = (), diagnose_failure: bool = True):
+                        incumbent: Mapping[str, int] | None = None, polish: Sequence[str] = (),
+                        diagnose_failure: bool = True):
     """Minimise `objective` lexicographically over exact integers, with J_k <= eps[k] for the
     bounded objectives (a Pareto sub-problem); then minimise each of `polish` in turn at the
     final integer choice (one NLP each: a cheap tie-break of the continuous variables).
@@ -51,7 +52,7 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
         if stages and _bound_tight(problem, stages[-1].solution, name, eps):
             continue  # on its epsilon with a positive multiplier: this stage would return the same point
         options = ({"candidates": candidates} if method == "enumerate"
-                   else {"start": start, "extra_starts": extra_starts})
+                   else {"start": start, "extra_starts": extra_starts, "incumbent": incumbent})
         stage = search(problem, {name: 1.0}, eps=dict(bounds) or None, **options)
         stages.append(stage)
         names.append(name)

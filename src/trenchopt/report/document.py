@@ -1,0 +1,224 @@
+"""The content model of a report: sections of paragraphs, tables and figures, with the
+provenance every output carries (trenchopt's version, the study's hash, solver statistics, the
+date).
+
+A :class:`Report` is built once (``report.design.design_report``, ``report.front.pareto_report``)
+and rendered by ``report.html``, ``report.markdown`` and ``report.pdf``; ``report.files``
+writes it. Nothing here imports matplotlib or pandas at module level.
+"""
+from __future__ import annotations
+
+import io
+import math
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from typing import Any
+
+from ..quantities import quantity
+from ..units import to_display
+
+# Quantities also shown in a second unit (the paper's PS; kWh/m^3 beside MJ/m^3).
+SECOND_UNITS = {"P_r": "PS", "P_H": "PS", "P_L": "PS", "P_T": "PS", "P_A": "PS", "P_max": "PS",
+                "E_s": "kWh/m^3", "E_sT": "kWh/m^3", "E_s_max": "kWh/m^3"}
+FIGURE_DPI = 120
+
+
+# -- numbers and units as a report shows them --------------------------------------------------
+def pretty_unit(unit: str) -> str:
+    """'kN*m' -> 'kN·m', 'm^3/h' -> 'm³/h' (the registry's spelling, for reading)."""
+    return unit.replace("^3", "³").replace("^2", "²").replace("*", "·")
+
+
+def unit_of(name: str) -> str:
+    return pretty_unit(quantity(name).display_unit)
+
+
+def number(value: float, digits: int = 5) -> str:
+    """`digits` significant figures, no exponent for ordinary engineering magnitudes."""
+    if value is None or not math.isfinite(value):
+        return "–"
+    if value == 0:
+        return "0"
+    if value == int(value) and abs(value) < 1e6:
+        return f"{int(value)}"
+    a = abs(value)
+    if 1e-4 <= a < 1e7:
+        decimals = max(digits - 1 - int(math.floor(math.log10(a))), 0)
+        text = f"{value:.{decimals}f}"
+        return text.rstrip("0").rstrip(".") if "." in text else text
+    return f"{value:.{digits - 1}e}"
+
+
+def shown(name: str, value: float, unit: str | None = None, digits: int = 5) -> str:
+    """The SI `value` of quantity `name` in its display unit (or `unit`), as text."""
+    if value is None or not math.isfinite(value):
+        return "–"
+    return number(to_display(name, value, unit), digits)
+
+
+def shown_with_second(name: str, value: float) -> str:
+    """As :func:`shown`, with the customary second unit in brackets (kW and PS)."""
+    text = shown(name, value)
+    if name in SECOND_UNITS and value is not None and math.isfinite(value):
+        text += f" ({shown(name, value, SECOND_UNITS[name], 4)} {pretty_unit(SECOND_UNITS[name])})"
+    return text
+
+
+def percent(fraction: float, digits: int = 3) -> str:
+    if fraction is None or not math.isfinite(fraction):
+        return "–"
+    value = 100.0 * fraction
+    if abs(value) < 5e-4:
+        return "0 %"
+    return f"{number(value, digits)} %"
+
+
+def objective_base(name: str) -> str:
+    """'-vdot' -> 'vdot' (a maximised objective is named with a leading minus)."""
+    return name[1:] if name.startswith("-") else name
+
+
+def objective_label(name: str) -> str:
+    base = objective_base(name)
+    text = f"{base} [{unit_of(base)}]" if unit_of(base) else base
+    return text + (" (maximised)" if name.startswith("-") else "")
+
+
+# -- blocks ------------------------------------------------------------------------------------
+@dataclass
+class Paragraph:
+    text: str
+    kind: str = "text"  # "text", "note", "pass", "fail"
+
+
+@dataclass
+class Table:
+    headers: tuple[str, ...]
+    rows: list[tuple[str, ...]]
+    caption: str = ""
+    numeric: tuple[int, ...] = ()  # columns aligned right
+    highlight: tuple[int, ...] = ()  # rows shown emphasised (failing, at a bound, the knee)
+
+    def text_rows(self) -> list[tuple[str, ...]]:
+        return [tuple(str(c) for c in r) for r in self.rows]
+
+
+@dataclass
+class Figure:
+    """A plot: `draw()` builds a fresh matplotlib Figure; :meth:`png` renders it once."""
+
+    name: str  # file-name part, unique in a report ("torque", "knee-front")
+    caption: str
+    draw: Callable[[], Any]
+    _png: bytes | None = field(default=None, repr=False)
+
+    def png(self) -> bytes:
+        if self._png is None:
+            fig = self.draw()
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=FIGURE_DPI)
+            self._png = buf.getvalue()
+        return self._png
+
+
+Block = Paragraph | Table | Figure
+
+
+@dataclass
+class Section:
+    title: str
+    blocks: list[Block] = field(default_factory=list)
+    level: int = 2  # 2: a section, 3: a subsection (the knee design inside a Pareto report)
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """What every output says about where it came from."""
+
+    version: str
+    study: str
+    study_hash: str
+    date: str
+    solver: Mapping[str, Any]  # statistics of the solve(s), display-ready values
+    study_path: str = ""
+
+    def rows(self) -> list[tuple[str, str]]:
+        rows = [("trenchopt", self.version), ("study", self.study), ("study hash", self.study_hash)]
+        if self.study_path:
+            rows.append(("study file", self.study_path))
+        rows.append(("date", self.date))
+        rows += [(f"solver {k}", str(v)) for k, v in self.solver.items()]
+        return rows
+
+    def line(self) -> str:
+        solver = ", ".join(f"{k} {v}" for k, v in self.solver.items())
+        return (f"trenchopt {self.version}; study '{self.study}', hash {self.study_hash}; {self.date}; "
+                f"solver: {solver}")
+
+    def to_dict(self) -> dict:
+        return {"trenchopt_version": self.version, "study": self.study, "study_hash": self.study_hash,
+                "study_path": self.study_path, "date": self.date, "solver": dict(self.solver)}
+
+
+def report_date(date: str | datetime | None = None) -> str:
+    """The date a report carries: now (UTC) unless given (for reproducible output)."""
+    if date is None:
+        date = datetime.now(timezone.utc)
+    if isinstance(date, datetime):
+        if date.tzinfo is None:
+            date = date.replace(tzinfo=timezone.utc)
+        return date.astimezone(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    return str(date)
+
+
+def solver_statistics(solver: Mapping[str, Any]) -> dict[str, str]:
+    """A result's ``solver`` dict in display form (times in ms, statuses as 'name: count')."""
+    out: dict[str, str] = {}
+    for key in ("method", "solves", "nodes", "iterations"):
+        if key in solver:
+            out[key] = str(solver[key])
+    for key in ("wall_time", "ipopt_time", "build_time"):
+        if key in solver and solver[key] is not None:
+            out[key.replace("_", " ")] = f"{1000 * float(solver[key]):.0f} ms"
+    if solver.get("statuses"):
+        out["Ipopt statuses"] = ", ".join(f"{k}: {v}" for k, v in solver["statuses"].items())
+    return out
+
+
+@dataclass
+class Report:
+    """A report: title, provenance, sections, and the data files that go with it.
+
+    `data` maps a file-name suffix to its content: ``"json"`` to a JSON-ready dict, any other
+    key (``"constraints"``, ``"front"``) to a table written as CSV (a list of dicts).
+    """
+
+    kind: str  # "design" or "pareto"
+    title: str
+    provenance: Provenance
+    sections: list[Section]
+    summary: list[Paragraph] = field(default_factory=list)
+    data: dict[str, Any] = field(default_factory=dict)
+    stem: str = "report"
+
+    def figures(self) -> Iterator[Figure]:
+        for section in self.sections:
+            for block in section.blocks:
+                if isinstance(block, Figure):
+                    yield block
+
+    def render_figures(self) -> None:
+        """Render every figure to PNG now (a report's slow part; files are written after it)."""
+        for fig in self.figures():
+            fig.png()
+
+    def _repr_html_(self) -> str:
+        from .html import report_fragment
+
+        return report_fragment(self)
+
+    def write(self, out_dir, formats=None) -> list:
+        from .files import DEFAULT_FORMATS, write_files
+
+        return write_files(self, out_dir, formats or DEFAULT_FORMATS)

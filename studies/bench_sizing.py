@@ -1,0 +1,458 @@
+#!/usr/bin/env python
+"""Benchmark of the sizing solver on the reference study (studies/kiost_utv.toml).
+
+Not a test: it prints medians (and inter-quartile ranges) of wall time on this machine for
+
+1. a warm continuous solve: the NLP at the optimum's integer choice (m, n), re-solved hot-started
+   from the previous solution after C_T changes by 1e-3 (alternating up and back);
+2. a cold solve including the build: SizingProblem(study) + one solve from the default start;
+3. the exact integer optimum, optimize(study) (branch-and-bound, both lexicographic stages,
+   building included), and once method="enumerate" (brute force) for the ratio and a cross-check;
+4. scipy's SLSQP with finite-difference gradients on the same continuous problem (same variables,
+   bounds, scaling and scaled rows g_i = violation/row_scale <= 0, evaluated on numpy floats by
+   trenchopt.model.evaluate), minimising mass at the same fixed m, n, from Ipopt's cold start and
+   from Ipopt's optimum perturbed; side by side with Ipopt from the same starts.
+
+CPU time (time.process_time) is shown next to wall time: on a loaded machine the wall medians
+are inflated and the CPU medians are the steadier figure. Pass/fail is judged on wall time.
+
+    .venv/bin/python studies/bench_sizing.py            # default repeats, < 60 s
+    .venv/bin/python studies/bench_sizing.py --quick    # a few repeats
+    .venv/bin/python studies/bench_sizing.py --repeat 60
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import minimize
+
+from trenchopt.model import evaluate
+from trenchopt.sizing.problem import NLPSolution, SizingProblem
+from trenchopt.sizing.solve import optimize
+from trenchopt.study import Study
+
+STUDY = Path(__file__).resolve().with_name("kiost_utv.toml")
+MASS = {"mass": 1.0}
+DC_T = 1e-3  # relative parameter change between warm solves
+PERTURB = 1e-3  # warm start for the side by side: optimum + PERTURB*(ub - lb)*(+-1)
+AGREE_RTOL = 1e-6  # optima closer than this agree (the lexicographic tolerance of solve.py)
+
+
+# -- timing ----------------------------------------------------------------------------------
+@dataclass
+class Case:
+    name: str
+    target: float | None = None  # seconds, on the wall median
+    wall: list = field(default_factory=list)
+    cpu: list = field(default_factory=list)
+    note: str = ""
+
+    def add(self, wall: float, cpu: float) -> None:
+        self.wall.append(wall)
+        self.cpu.append(cpu)
+
+    @property
+    def median(self) -> float:
+        return float(np.median(self.wall))
+
+    @property
+    def iqr(self) -> float:
+        q25, q75 = np.percentile(self.wall, [25, 75])
+        return float(q75 - q25)
+
+    @property
+    def cpu_median(self) -> float:
+        return float(np.median(self.cpu))
+
+    def verdict(self, cpu: bool = False) -> str:
+        if self.target is None:
+            return "-"
+        return "pass" if (self.cpu_median if cpu else self.median) <= self.target else "FAIL"
+
+
+def clock():
+    return time.perf_counter(), time.process_time()
+
+
+def since(t):
+    return time.perf_counter() - t[0], time.process_time() - t[1]
+
+
+def fmt(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "-"
+    if seconds < 1e-3:
+        return f"{seconds * 1e6:.0f} us"
+    if seconds < 1.0:
+        return f"{seconds * 1e3:.2f} ms"
+    return f"{seconds:.3f} s"
+
+
+def contention(repeat: int = 7) -> float:
+    """Median wall/CPU ratio of a pure-Python busy loop: ~1 on an idle machine; above 1 the
+    process is waiting for a CPU, and every wall time here is inflated by about that factor."""
+    ratios = []
+    for _ in range(repeat):
+        t = clock()
+        s = 0
+        for i in range(50_000):
+            s += i * i
+        wall, cpu = since(t)
+        ratios.append(wall / max(cpu, 1e-9))
+    return float(np.median(ratios))
+
+
+def rel(a: float, b: float) -> float:
+    return abs(a - b) / max(abs(b), 1e-300)
+
+
+def median_int(values) -> str:
+    return f"{np.median(values):g}" if len(values) else "-"
+
+
+# -- the continuous problem for scipy -----------------------------------------------------------
+class NumpyProblem:
+    """The SizingProblem's continuous NLP at fixed integers, on numpy floats: the free variables
+    (those with lb < ub once m, n are fixed), scaled as in the NLP; mass/objective_scale; rows
+    g_i = row.violation(ns)/row_scale <= 0 from trenchopt.model.evaluate."""
+
+    def __init__(self, problem: SizingProblem, fixed: dict):
+        self.problem = problem
+        nv = problem.n_vars
+        lbz, ubz = problem.bounds(fixed)
+        self.lbz, self.ubz = lbz[:nv], ubz[:nv]
+        self.free = np.flatnonzero(self.lbz < self.ubz)
+        self.base = np.clip(problem.z0, self.lbz, self.ubz)  # the fixed entries come from here
+        self.params = {k: float(v) for k, v in zip(problem.param_names, problem.p0)}
+        self.i_mass = problem.index("mass")
+        self.mass_scale = problem.objective_scale[problem.objectives.index("mass")]
+        self.bounds = list(zip(self.lbz[self.free], self.ubz[self.free]))
+        self.n_model = 0  # model evaluations (one per constraint call)
+
+    def full(self, x: np.ndarray) -> np.ndarray:
+        z = self.base.copy()
+        z[self.free] = x
+        return z
+
+    def reduce(self, z: np.ndarray) -> np.ndarray:
+        return np.asarray(z[: self.problem.n_vars])[self.free].copy()
+
+    def namespace(self, z: np.ndarray) -> dict:
+        p = self.problem
+        ns = dict(self.params)
+        ns.update({k: float(z[i] * p.scale[i]) for i, k in enumerate(p.var_names)})
+        ns.update(evaluate(ns, p.study.law, "mass_model"))
+        return ns
+
+    def g(self, z: np.ndarray) -> np.ndarray:
+        """Scaled rows at full scaled vector z (<= 0 feasible)."""
+        self.n_model += 1
+        ns = self.namespace(z)
+        return np.array([float(r.violation(ns)) for r in self.problem.rows]) / self.problem.row_scale
+
+    def mass(self, z: np.ndarray) -> float:
+        return float(z[self.i_mass] * self.problem.scale[self.i_mass])
+
+    # scipy's callables, on the free variables
+    def objective(self, x: np.ndarray) -> float:
+        return self.full(x)[self.i_mass] * self.problem.scale[self.i_mass] / self.mass_scale
+
+    def ineq(self, x: np.ndarray) -> np.ndarray:
+        return -self.g(self.full(x))  # SLSQP: fun(x) >= 0
+
+    def violations(self, z: np.ndarray) -> tuple[float, float]:
+        """(largest scaled row violation, largest scaled bound violation) at full z."""
+        n = self.n_model
+        row = float(max(np.max(self.g(z)), 0.0))
+        self.n_model = n
+        bound = float(max(np.max(self.lbz - z[: self.problem.n_vars]),
+                          np.max(z[: self.problem.n_vars] - self.ubz), 0.0))
+        return row, bound
+
+
+def slsqp(npp: NumpyProblem, z0: np.ndarray, ftol: float, maxiter: int):
+    npp.n_model = 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # e.g. values outside bounds in the FD steps
+        res = minimize(npp.objective, npp.reduce(z0), method="SLSQP", bounds=npp.bounds,
+                       constraints=[{"type": "ineq", "fun": npp.ineq}],
+                       options={"ftol": ftol, "maxiter": maxiter})
+    return res, npp.n_model
+
+
+def start_at(problem: SizingProblem, z: np.ndarray, like: NLPSolution | None = None) -> NLPSolution:
+    """A start for problem.solve at decision vector z (slacks 0), with `like`'s multipliers."""
+    zall = np.concatenate([z[: problem.n_vars], np.zeros(problem.n_rows)])
+    ng = problem.n_rows + len(problem.objectives)
+    lam_g = like.lam_g if like is not None else np.zeros(ng)
+    lam_x = like.lam_x if like is not None else np.zeros(zall.size)
+    return NLPSolution(z=zall, lam_g=lam_g, lam_x=lam_x, f=math.nan, status="start", success=True,
+                       iterations=0, wall_time=0.0)
+
+
+# -- the benchmark ---------------------------------------------------------------------------
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeat", type=int, default=30,
+                    help="base repeat count N (default 30): warm solves 5N, cold builds N, "
+                         "SLSQP and cold Ipopt max(3, N//3), Ipopt from the perturbed start N, optimize() max(3, N//5)")
+    ap.add_argument("--quick", action="store_true", help="a few repeats (N = 5)")
+    ap.add_argument("--no-enumerate", action="store_true", help="skip the brute-force optimize(method='enumerate')")
+    ap.add_argument("--ftol", type=float, default=1e-10, help="SLSQP ftol (default 1e-10, Ipopt's tol)")
+    ap.add_argument("--maxiter", type=int, default=500, help="SLSQP maxiter")
+    ap.add_argument("--study", type=Path, default=STUDY, help="study file (default: the reference study)")
+    args = ap.parse_args(argv)
+    N = 5 if args.quick else max(1, args.repeat)
+    n_warm, n_cold, n_slsqp, n_opt = 5 * N, N, max(3, N // 3), max(3, N // 5)
+
+    t_start = time.perf_counter()
+    load0 = os.getloadavg()
+    busy0 = contention()
+    print(f"bench_sizing: {args.study.name}; python {sys.version.split()[0]}; {os.cpu_count()} CPUs; "
+          f"load average {load0[0]:.2f} at start")
+    print(f"repeats: warm {n_warm}, cold {n_cold}, SLSQP {n_slsqp}, optimize {n_opt}, enumerate "
+          f"{0 if args.no_enumerate else 1}")
+    study = Study.from_toml(args.study)
+    problems: list[str] = []
+    cases: list[Case] = []
+    ratios: list[tuple[str, str]] = []
+
+    # the reference optimum (untimed for the table: its first call also loads Ipopt's plugin)
+    t = clock()
+    ref = optimize(study)
+    first_call = since(t)[0]
+    fixed = {k: int(round(ref.design[k])) for k in ("m", "n") if k in study.variables}
+    print(f"reference optimum (first call, {fmt(first_call)}): {fixed}, "
+          f"mass={ref.objective_values['mass']:.6f} kg, T_act={ref.objective_values['T_act']:.6f} N*m")
+
+    # -- 1. warm continuous solve ------------------------------------------------------------
+    problem = SizingProblem(study)
+    base = problem.solve(MASS, fixed=fixed)
+    if not base.success:
+        problems.append(f"the solve at m, n = {fixed} failed: {base.status}")
+    i_CT = problem.param_names.index("C_T")
+    params = [problem.p0.copy(), problem.p0.copy()]
+    params[1][i_CT] *= 1.0 + DC_T
+    state = base
+    for k in range(4):  # untimed: creates the warm-start solver, settles the alternation
+        state = problem.solve(MASS, fixed=fixed, params=params[(k + 1) % 2], start=state)
+    warm = Case("1 warm continuous solve (hot start, C_T +-1e-3)", target=2e-3)
+    warm_ipopt, warm_iters, warm_fail = [], [], 0
+    for k in range(n_warm):
+        par = params[k % 2]
+        t = clock()
+        sol = problem.solve(MASS, fixed=fixed, params=par, start=state)
+        warm.add(*since(t))
+        warm_ipopt.append(sol.wall_time)
+        warm_iters.append(sol.iterations)
+        warm_fail += not sol.success
+        state = sol if sol.success else state
+    warm.note = (f"Ipopt call only {fmt(float(np.median(warm_ipopt)))}; iterations median "
+                 f"{median_int(warm_iters)} (min {min(warm_iters)}, max {max(warm_iters)})")
+    try:  # where the warm solves' time goes (CasADi's counters of the last solve)
+        stats = problem._solver(True).stats()
+        callbacks = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_"))
+        warm.note += f"; NLP callbacks {fmt(callbacks)} of the last solve's {fmt(sol.wall_time)}"
+    except Exception:  # noqa: BLE001 - private API, informative only
+        pass
+    if warm_fail:
+        problems.append(f"warm solves: {warm_fail} of {n_warm} failed")
+    cases.append(warm)
+
+    # informative: the same re-solve started from the previous primal point only (no multipliers,
+    # Ipopt's cold options), and a plain cold solve on the built problem
+    primal = Case("  warm, primal start only (no multipliers)")
+    primal_iters = []
+    state2 = base
+    for k in range(n_warm // 2 or 1):
+        t = clock()
+        sol = problem.solve(MASS, fixed=fixed, params=params[(k + 1) % 2], start=state2, hot=False)
+        primal.add(*since(t))
+        primal_iters.append(sol.iterations)
+        state2 = sol if sol.success else state2
+    primal.note = f"iterations median {median_int(primal_iters)}"
+    cases.append(primal)
+    solve_only = Case("  cold solve only (problem built)")
+    cold_iters = []
+    for _ in range(n_cold):
+        t = clock()
+        sol = problem.solve(MASS, fixed=fixed)
+        solve_only.add(*since(t))
+        cold_iters.append(sol.iterations)
+    solve_only.note = f"iterations {median_int(cold_iters)}"
+    cases.append(solve_only)
+
+    # -- 2. cold solve including the build -----------------------------------------------------
+    cold = Case("2 cold: SizingProblem(study) + one solve", target=0.150)
+    builds, cold_mass = [], []
+    for _ in range(n_cold):
+        t = clock()
+        prob = SizingProblem(study)
+        sol = prob.solve(MASS, fixed=fixed)
+        cold.add(*since(t))
+        builds.append(prob.build_time)
+        cold_mass.append(prob.design(sol.z)["mass"])
+        if not sol.success:
+            problems.append(f"a cold solve failed: {sol.status}")
+    cold.note = f"of which build {fmt(float(np.median(builds)))}"
+    if max(cold_mass) - min(cold_mass) > 1e-6 * cold_mass[0]:
+        problems.append(f"cold solves disagree: mass {min(cold_mass)} .. {max(cold_mass)}")
+    cases.append(cold)
+
+    # -- 3. the exact integer optimum -------------------------------------------------------------
+    bb = Case("3 optimize(study), branch_and_bound", target=0.5)
+    bb_stats = []
+    for _ in range(n_opt):
+        t = clock()
+        res = optimize(study)
+        bb.add(*since(t))
+        bb_stats.append(res.solver)
+        if rel(res.objective_values["mass"], ref.objective_values["mass"]) > AGREE_RTOL:
+            problems.append(f"optimize() not repeatable: mass {res.objective_values['mass']}")
+    s = bb_stats[-1]
+    bb.note = (f"{s['solves']} solves, {s['nodes']} nodes, {s['iterations']} it; Ipopt "
+               f"{fmt(float(np.median([x['ipopt_time'] for x in bb_stats])))}, build "
+               f"{fmt(float(np.median([x['build_time'] for x in bb_stats])))}")
+    cases.append(bb)
+    if not args.no_enumerate:
+        en = Case("  optimize(study, method='enumerate'), once")
+        t = clock()
+        res_en = optimize(study, method="enumerate")
+        en.add(*since(t))
+        s = res_en.solver
+        en.note = f"{s['solves']} solves, {s['iterations']} it; Ipopt {fmt(s['ipopt_time'])}"
+        cases.append(en)
+        ratios.append(("enumerate / branch_and_bound (wall)", f"{en.median / bb.median:.1f}"))
+        same_int = all(int(round(res_en.design[k])) == fixed[k] for k in fixed)
+        d_mass = rel(res_en.objective_values["mass"], ref.objective_values["mass"])
+        d_T = rel(res_en.objective_values["T_act"], ref.objective_values["T_act"])
+        agree = same_int and d_mass <= AGREE_RTOL and d_T <= AGREE_RTOL
+        print(f"enumerate vs branch_and_bound: m, n {'same' if same_int else 'DIFFERENT'}; "
+              f"mass {res_en.objective_values['mass']:.6f} (rel diff {d_mass:.1e}), "
+              f"T_act {res_en.objective_values['T_act']:.6f} (rel diff {d_T:.1e}): "
+              f"{'agree' if agree else 'DISAGREE'}")
+        if not agree:
+            problems.append("enumerate and branch_and_bound disagree on the optimum")
+
+    # -- 4. SLSQP (finite differences) against Ipopt on the same continuous problem -------------
+    npp = NumpyProblem(problem, fixed)
+    z_opt = base.z[: problem.n_vars]
+    v_np = np.array([float(r.value(npp.namespace(z_opt))) for r in problem.rows])
+    v_ca, _ = problem.row_table(base.z)
+    d_rows = float(np.max(np.abs(v_np - v_ca) / problem.row_scale))
+    if d_rows > 1e-9:
+        problems.append(f"numpy rows differ from CasADi's at the optimum by {d_rows:.1e} (scaled)")
+    t = clock()
+    n_eval = 50
+    for _ in range(n_eval):
+        npp.g(z_opt)
+    t_model = since(t)[0] / n_eval
+    ipopt_mass = npp.mass(base.z)
+    ipopt_row, ipopt_bound = npp.violations(base.z)
+    print(f"SLSQP problem: {len(npp.free)} free variables "
+          f"({', '.join(problem.var_names[i] for i in npp.free)}), {problem.n_rows} rows; "
+          f"numpy model + rows {fmt(t_model)} per evaluation; numpy vs CasADi rows {d_rows:.1e}")
+
+    rng = np.random.default_rng(0)
+    signs = rng.choice([-1.0, 1.0], size=problem.n_vars)
+    z_warm = np.clip(z_opt + PERTURB * (npp.ubz - npp.lbz) * signs, npp.lbz, npp.ubz)
+    z_cold = np.clip(problem.z0, npp.lbz, npp.ubz)  # = Ipopt's default start
+    details = []
+    for label, z0, ipopt_starts in (
+            ("cold", z_cold, [("Ipopt (default start)", None, True)]),
+            ("warm", z_warm, [("Ipopt (same start, primal)", start_at(problem, z_warm), False),
+                              ("Ipopt (same start + optimum's multipliers, hot)",
+                               start_at(problem, z_warm, base), True)])):
+        sl = Case(f"4 SLSQP-FD, {label} start")
+        fevs, mevs, its = [], [], []
+        for _ in range(n_slsqp):
+            t = clock()
+            res, n_model = slsqp(npp, z0, args.ftol, args.maxiter)
+            sl.add(*since(t))
+            fevs.append(res.nfev)
+            mevs.append(n_model)
+            its.append(res.nit)
+        z_sl = npp.full(res.x)
+        m_sl = npp.mass(z_sl)
+        row_sl, bound_sl = npp.violations(z_sl)
+        d = (m_sl - ipopt_mass) / ipopt_mass
+        sl.note = (f"nfev {median_int(fevs)} (+{median_int(mevs)} constraint evals), nit {median_int(its)}; "
+                   f"mass {m_sl:.4f}, rel diff vs Ipopt {d:+.1e}")
+        cases.append(sl)
+        details.append(f"SLSQP {label}: {res.message} (status {res.status}); mass {m_sl:.6f} kg vs Ipopt "
+                       f"{ipopt_mass:.6f} kg (rel {d:+.2e}); max scaled row violation {row_sl:.1e}, "
+                       f"bound {bound_sl:.1e}; Ipopt's: row {ipopt_row:.1e}, bound {ipopt_bound:.1e}")
+        if not res.success:
+            problems.append(f"SLSQP from the {label} start did not converge: {res.message}")
+        if abs(d) > AGREE_RTOL or row_sl > 1e-6:
+            problems.append(f"SLSQP ({label} start) disagrees with Ipopt: mass rel diff {d:+.1e}, "
+                            f"row violation {row_sl:.1e}")
+        for name, start, hot in ipopt_starts:
+            ip = Case(f"  {name}, {label}")
+            ip_iters, ip_mass = [], []
+            for _ in range(n_slsqp if label == "cold" else n_warm // 5 or 1):
+                t = clock()
+                sol = problem.solve(MASS, fixed=fixed, start=start, hot=hot)
+                ip.add(*since(t))
+                ip_iters.append(sol.iterations)
+                ip_mass.append(npp.mass(sol.z))
+                if not sol.success:
+                    problems.append(f"{name} ({label}) failed: {sol.status}")
+            ip.note = f"iterations {median_int(ip_iters)}; mass rel diff {(ip_mass[-1] - ipopt_mass) / ipopt_mass:+.1e}"
+            cases.append(ip)
+            ratios.append((f"SLSQP / {name}, {label} (wall)", f"{sl.median / ip.median:.1f}"))
+            ratios.append((f"SLSQP / {name}, {label} (CPU)", f"{sl.cpu_median / ip.cpu_median:.1f}"))
+
+    # -- the table -----------------------------------------------------------------------------
+    load1 = os.getloadavg()
+    busy1 = contention()
+    print()
+    w = max(len(c.name) for c in cases)
+    head = (f"{'case':<{w}}  {'n':>4}  {'median':>10}  {'IQR':>10}  {'CPU med':>10}  {'target':>9}  "
+            f"{'wall':4}  {'CPU':4}  notes")
+    print(head)
+    print("-" * len(head))
+    for c in cases:
+        target = fmt(c.target) if c.target is not None else "-"
+        iqr = fmt(c.iqr) if len(c.wall) > 1 else "-"
+        print(f"{c.name:<{w}}  {len(c.wall):>4}  {fmt(c.median):>10}  {iqr:>10}  "
+              f"{fmt(c.cpu_median):>10}  {target:>9}  {c.verdict():4}  {c.verdict(True):4}  {c.note}")
+    print()
+    print("pass/fail: the wall median (and, for reference, the CPU median) against the target")
+    print()
+    print("ratios (t_SLSQP / t_Ipopt > 1: Ipopt faster)")
+    for k, v in ratios:
+        print(f"  {k:<70} {v}")
+    print()
+    for line in details:
+        print(line)
+    if max(ipopt_row, ipopt_bound) > 1e-12:
+        print(f"(Ipopt's optimum lies up to {max(ipopt_row, ipopt_bound):.0e} (scaled) outside its bounds and rows: "
+              "Ipopt relaxes bounds by bound_relax_factor = 1e-8 by default, so its mass can sit ~1e-8 "
+              "below a strictly feasible optimizer's.)")
+    print("(T_act and X1 do not affect mass: at a stage-1 optimum they are wherever each solver left them.)")
+    print()
+    ncpu = os.cpu_count() or 1
+    print(f"load average {load0[0]:.2f} -> {load1[0]:.2f} on {ncpu} CPUs; wall/CPU of a busy loop "
+          f"{busy0:.2f} -> {busy1:.2f}; total {time.perf_counter() - t_start:.1f} s")
+    if max(load0[0], load1[0]) > 0.75 * ncpu or max(busy0, busy1) > 1.2:
+        print("note: the machine was busy (load average near or above the CPU count): wall medians are "
+              "inflated, CPU medians are the steadier figure")
+    if problems:
+        print("\nproblems:")
+        for p in dict.fromkeys(problems):
+            print(f"  - {p}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

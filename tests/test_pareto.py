@@ -1,0 +1,101 @@
+"""Pareto fronts: non-dominated integer points, each equal to brute force at its epsilon,
+failures recorded, checkpoints that survive kill -9."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from trenchopt.pareto import compute_front, objective_value
+from trenchopt.sizing.solve import solve_lexicographic
+
+from sizing_studies import REFERENCE, reference
+
+
+@pytest.fixture(scope="module")
+def production_front():
+    study = reference().with_limits(vdot_required=0.01245)
+    return study, compute_front(study, ("mass", "-vdot"), 8, progress=False)
+
+
+def test_front_points_are_integer_kkt_points_and_non_dominated(production_front):
+    study, front = production_front
+    assert len(front.results) == 2 + 8 and all(r.success for r in front.results)
+    opt = [front.results[i] for i in front.optimal]
+    assert len(opt) >= 6
+    for r in opt:
+        assert r.design["m"] == int(r.design["m"]) and r.design["n"] == int(r.design["n"])
+        assert all(c.rel_margin >= -1e-6 for c in r.constraints)
+    pts = sorted((objective_value(r, "mass"), objective_value(r, "-vdot")) for r in opt)
+    for (m1, v1), (m2, v2) in zip(pts, pts[1:]):  # more mass buys more production, strictly
+        assert m2 > m1 and v2 < v1
+    frame = front.to_frame()
+    assert {"status", "mass", "vdot", "active", "binding", "pareto_optimal", "knee"} <= set(frame.columns)
+    assert frame["knee"].sum() == 1 and frame.loc[front.knee, "pareto_optimal"]
+
+
+@pytest.mark.parametrize("k", [3, 6])
+def test_front_point_equals_brute_force_at_its_epsilon(production_front, k):
+    study, front = production_front
+    i = 2 + k
+    brute, _ = solve_lexicographic(study, ("mass", "-vdot"), method="enumerate", eps=front.eps[i])
+    assert objective_value(front.results[i], "mass") == pytest.approx(objective_value(brute, "mass"), rel=2e-6)
+
+
+def test_hypervolume_is_stated_with_its_reference_and_normalisation(production_front):
+    _, front = production_front
+    s = front.summary()
+    assert s["hypervolume_reference"] == [1.1, 1.1]
+    assert set(s["normalisation"]["ideal"]) == {"mass", "-vdot"}
+    assert 0.0 < s["hypervolume"] < 1.1**2
+
+
+def test_failed_points_are_recorded_rows():
+    study = reference().with_limits(vdot_required=0.01245)
+    front = compute_front(study, ("mass", "-vdot", "T_act"), 9, progress=False)
+    frame = front.to_frame()
+    assert len(frame) == 3 + 9
+    failed = frame[~frame["success"]]
+    assert len(failed) >= 1 and set(failed["status"]) <= {"infeasible", "solver_failure"}
+    assert failed.filter(like="eps[").notna().all(axis=None)
+
+
+def test_checkpoint_resume_after_a_partial_last_line(tmp_path, production_front):
+    study, full = production_front
+    path = tmp_path / "front.jsonl"
+    compute_front(study, ("mass", "-vdot"), 8, checkpoint=path, progress=False)
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join(lines[:5]) + "\n" + lines[5][: len(lines[5]) // 2])  # killed mid-write
+    resumed = compute_front(study, ("mass", "-vdot"), 8, checkpoint=path, resume=True, progress=False)
+    assert resumed.resumed == 4
+    assert [objective_value(r, "mass") for r in resumed.results] == pytest.approx(
+        [objective_value(r, "mass") for r in full.results], rel=1e-6)
+    with pytest.raises(Exception, match="another study or front"):
+        compute_front(study, ("mass", "T_act"), 8, checkpoint=path, resume=True, progress=False)
+
+
+def test_cli_pareto_survives_kill_9_and_resumes(tmp_path):
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "trenchopt.cli", "pareto", str(REFERENCE), "--out", str(out), "--points", "12",
+           "--format", "md"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    checkpoint = out / "front_mass_vs_vdot" / "checkpoint.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if checkpoint.exists() and len(checkpoint.read_text().splitlines()) >= 5:
+            break
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done_before = len(checkpoint.read_text().splitlines()) - 1
+    rerun = subprocess.run(cmd + ["--resume"], capture_output=True, text=True)
+    assert rerun.returncode == 0, rerun.stderr
+    summary = json.loads((out / "front_mass_vs_vdot" / "front.json").read_text())["summary"]
+    assert summary["resumed"] >= done_before - 1 >= 3  # at most the point in flight is lost
+    assert summary["points"] == 2 + 12
+    assert rerun.stderr.strip() == ""  # no progress bar when stderr is not a terminal
