@@ -106,11 +106,13 @@ class Table:
 
 @dataclass
 class Figure:
-    """A plot: `draw()` builds a fresh matplotlib Figure; :meth:`png` renders it once."""
+    """A plot: `draw()` builds a fresh matplotlib Figure (`draw(into=subfigure)` draws into a
+    PDF page instead); :meth:`png` renders it once."""
 
     name: str  # file-name part, unique in a report ("torque", "knee-front")
     caption: str
-    draw: Callable[[], Any]
+    draw: Callable[..., Any]
+    size: tuple[float, float] = (6.4, 3.6)  # inches, as drawn on its own
     _png: bytes | None = field(default=None, repr=False)
 
     def png(self) -> bytes:

@@ -89,8 +89,8 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     A node is pruned when its relaxation is infeasible or no better than the incumbent; the
     relaxation bounds its subtree where Ipopt finds the relaxation's global optimum, which the
     tests check against enumeration. Children start from their parent's solution; a warm-started
-    root is also solved from the study's cold start (and from `extra_starts`, e.g. a front's
-    anchors) and the best kept, so that a warm start carried along a front cannot hold the
+    root is also solved from `extra_starts` (a front's anchors), or else from the study's cold
+    start, and the best kept, so that a warm start carried along a front cannot hold the
     search in a basin that is no longer the best. `incumbent`: an integer choice solved first
     (a front's previous point), whose value prunes from the start.
     """
@@ -117,7 +117,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         free = {k: b for k, b in box.items() if b[0] != b[1]}
         sol = _solve(problem, result, parent, weights=weights, fixed=fixed, box=free, eps=eps, elastic=elastic)
         if box is root:  # the root also from the cold start and any other starts: other basins
-            for other in [None, *(extra_starts or ())] if start is not None else extra_starts or ():
+            for other in (extra_starts or ([None] if start is not None else [])):
                 alt = _solve(problem, result, other, weights=weights, fixed=fixed, box=free, eps=eps,
                              elastic=elastic)
                 if alt.success and (not sol.success or alt.f < sol.f - _tie(sol.f)):

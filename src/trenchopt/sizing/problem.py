@@ -27,7 +27,7 @@ IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.
          "ipopt.acceptable_tol": 1e-7, "ipopt.max_iter": 1000, "expand": True}
 WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.warm_start_bound_push": 1e-9,
         "ipopt.warm_start_bound_frac": 1e-9, "ipopt.warm_start_slack_bound_push": 1e-9,
-        "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_init": 1e-7}
+        "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.mu_init": 1e-9}
 
 
 def objective_expression(name: str, ns: Mapping):
@@ -103,11 +103,12 @@ class SizingProblem:
                                              [ca.gradient(lagrangian, p)])
         self.objective_values = ca.Function("J", [z, p], [ca.vertcat(*J)])
         self._solvers: dict[bool, ca.Function] = {}
-        self._solver(warm=False)
+        self._solver(False)
         self.build_time = time.perf_counter() - t0
 
     # -- solving ---------------------------------------------------------------------------
     def _solver(self, warm: bool) -> ca.Function:
+        """Ipopt with cold or warm-start settings, each built once."""
         if warm not in self._solvers:
             self._solvers[warm] = ca.nlpsol("sizing", "ipopt", self._nlp, {**IPOPT, **(WARM if warm else {})})
         return self._solvers[warm]
@@ -144,8 +145,9 @@ class SizingProblem:
         """Minimise sum(weights[k]*J_k/scale_k) subject to the rows and J_k <= eps[k].
 
         elastic: minimise instead the sum of the scaled violations of the rows (all, or the rows
-        listed: the least relaxation that makes the study feasible). start: a previous solution to start from; hot
-        also reuses its multipliers with Ipopt's warm-start settings (for a nearby problem)."""
+        listed: the least relaxation that makes the study feasible). start: a previous solution
+        to start from; hot also reuses its multipliers with Ipopt's warm-start settings (for a
+        nearby problem)."""
         lbz, ubz = self.bounds(fixed, box, elastic)
         p = self.p0 if params is None else params
         w = np.array([weights.get(k, 0.0) for k in self.objectives])

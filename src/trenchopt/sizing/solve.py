@@ -100,7 +100,7 @@ def _bound_tight(problem: SizingProblem, sol: NLPSolution, name: str, eps) -> bo
     it cannot improve without worsening an earlier objective (the point is Pareto optimal in it)."""
     if not eps or name not in eps:
         return False
-    return bool(sol.lam_g[problem.n_rows + problem.objectives.index(name)] > 1e-9)
+    return bool(sol.lam_g[problem.n_rows + problem.objectives.index(name)] > 1e-6)
 
 
 def _failure(study: Study, objective, solver: dict, failed: IntegerOptimum) -> SizingResult:

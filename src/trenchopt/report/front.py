@@ -1,0 +1,140 @@
+"""The Pareto report of a front: the front plots (a panel per pair of objectives), the table of
+its points, the hypervolume with its reference point and normalisation, and the knee design's
+full design review."""
+from __future__ import annotations
+
+import math
+
+from .. import __version__
+from ..pareto import objective_value
+from .design import design_sections
+from .document import (Figure, Paragraph, Provenance, Report, Section, Table, number, objective_base,
+                       objective_label, report_date, shown, unit_of)
+from . import plots
+
+POINT_COLUMNS = ("R", "B", "m", "n", "U", "f", "T_act", "P_T")
+
+
+def front_statistics(front) -> dict[str, str]:
+    """Solver statistics summed over the front's points (display form)."""
+    total = {"solves": 0, "nodes": 0, "iterations": 0}
+    for r in front.results:
+        for k in total:
+            total[k] += int(r.solver.get(k, 0) or 0)
+    methods = sorted({r.solver.get("method", "") for r in front.results} - {""})
+    out = {"method": ", ".join(methods) or "–", "points": str(len(front.results)),
+           "failed points": str(len(front.results) - len(front.solved))}
+    out.update({k: str(v) for k, v in total.items()})
+    out["wall time"] = f"{1000 * float(front.wall_time):.0f} ms"
+    if getattr(front, "resumed", 0):
+        out["resumed points"] = str(front.resumed)
+    return out
+
+
+def _shown_objective(result, name: str) -> str:
+    value = objective_value(result, name)
+    base = objective_base(name)
+    return shown(base, -value if name.startswith("-") else value)
+
+
+def hypervolume_block(front) -> list:
+    s = front.summary()
+    objectives = list(front.objectives)
+    blocks = []
+    if s["normalisation"] is None:
+        return [Paragraph("No solved point: no hypervolume.", "fail")]
+    norm = s["normalisation"]
+    rows = []
+    for k, o in enumerate(objectives):
+        base = objective_base(o)
+        ideal, nadir = norm["ideal"][o], norm["nadir"][o]
+        # in the objective's own sense ('-vdot' is minimised as -vdot; show vdot itself)
+        sign = -1.0 if o.startswith("-") else 1.0
+        rows.append((o, unit_of(base), shown(base, sign * ideal), shown(base, sign * nadir),
+                     number(s["hypervolume_reference"][k], 4),
+                     shown(base, sign * (ideal + s["hypervolume_reference"][k] * (nadir - ideal)))))
+    blocks.append(Paragraph(
+        f"Hypervolume {number(s['hypervolume'], 5)} of the {s['pareto_optimal']} Pareto-optimal points, in "
+        f"normalised objectives: {norm['rule']} (each objective minimised; a maximised one, '-x', as −x), so the "
+        f"front's ideal point is 0 and its nadir 1 in each; reference point "
+        f"({', '.join(number(v, 3) for v in s['hypervolume_reference'])}). The largest possible value is "
+        f"{number(math.prod(s['hypervolume_reference']), 4)} (a single point at the ideal). The value compares "
+        f"fronts only under the same normalisation."))
+    blocks.append(Table(("objective", "unit", "ideal", "nadir", "reference (normalised)", "reference (unit)"), rows,
+                        "Hypervolume normalisation and reference point", numeric=(2, 3, 4, 5)))
+    return blocks
+
+
+def points_table(front, frame) -> Table:
+    objectives = list(front.objectives)
+    cols = [c for c in POINT_COLUMNS if c in frame.columns and all(c != objective_base(o) for o in objectives)]
+    headers = ("point", "kind", "status", "Pareto", "knee",
+               *(objective_label(o) for o in objectives), *(f"{c} [{unit_of(c)}]" if unit_of(c) else c for c in cols),
+               "binding")
+    rows, highlight = [], []
+    for i, r in enumerate(front.results):
+        row_f = frame.loc[i]
+        if r.success:
+            values = [_shown_objective(r, o) for o in objectives] + [shown(c, r.outputs[c]) for c in cols]
+            binding = row_f.get("binding", "") if isinstance(row_f.get("binding", ""), str) else ""
+        else:
+            values = ["–"] * (len(objectives) + len(cols))
+            binding = ""
+        rows.append((str(i), front.kinds[i], r.status, "yes" if bool(row_f["pareto_optimal"]) else "",
+                     "knee" if bool(row_f["knee"]) else "", *values, binding))
+        if bool(row_f["knee"]):
+            highlight.append(i)
+    numeric = tuple(range(5, 5 + len(objectives) + len(cols)))
+    return Table(headers, rows, "Front points (anchors first, then the epsilon sweep)", numeric=numeric,
+                 highlight=tuple(highlight))
+
+
+def pareto_report(front, *, compare=None, title: str | None = None, date=None, stem: str = "front") -> Report:
+    """The Pareto report of `front`; `compare=(label, result)` is put beside the knee design."""
+    frame = front.to_frame()
+    binding = [b if isinstance(b, str) else "" for b in (frame["binding"] if "binding" in frame else [""] * len(frame))]
+    s = front.summary()
+    objectives = list(front.objectives)
+    intro = [Paragraph(
+        f"Front of {' against '.join(objective_label(o) for o in objectives)} for study '{s['study']}': "
+        f"{s['points']} points ({s['solved']} solved, {s['failed']} failed), {s['pareto_optimal']} Pareto-optimal; "
+        f"knee at point {s['knee']}; hypervolume {number(s['hypervolume'], 5)} (normalised objectives, reference "
+        f"point {tuple(s['hypervolume_reference'])}).")]
+    if s["failed"]:
+        failed = [f"{i} ({r.status})" for i, r in enumerate(front.results) if not r.success]
+        intro.append(Paragraph(f"Failed points (recorded, not plotted): {', '.join(failed)}.", "fail"))
+    highlights = []
+    if compare is not None:
+        highlights.append(compare)
+    sections = [
+        Section("Front", [Figure("front", "The front in objective space (a panel per pair of objectives); "
+                                 "Pareto-optimal points coloured by their binding constraint, the knee starred.",
+                                 lambda into=None: plots.front_figure(front, binding, highlights, into=into),
+                                 (6.4 if len(objectives) == 2 else 12.0, 4.0))]),
+        Section("Hypervolume", hypervolume_block(front)),
+        Section("Front points", [points_table(front, frame)]),
+    ]
+    data = {"front": _frame_rows(frame)}
+    knee = front.knee_result
+    designs_json = []
+    if knee is not None:
+        knee_intro, knee_sections, knee_data = design_sections(
+            knee, study=front.study, front=front, compare=compare, label=f"knee design (point {front.knee})",
+            prefix="knee-", level=3)
+        sections.append(Section(f"Knee design (point {front.knee})", list(knee_intro)))
+        sections += knee_sections
+        data["knee-constraints"] = knee_data["constraints"]
+        data["knee-outputs"] = knee_data["outputs"]
+        designs_json = knee_data["designs"]
+    provenance = Provenance(__version__, front.study.name, front.study.hash, report_date(date),
+                            front_statistics(front), front.study.path or "")
+    data["json"] = {"trenchopt_report": 1, "kind": "pareto", "provenance": provenance.to_dict(),
+                    "summary": s, "points": [{"point": i, "kind": k, "eps": e, "result": r.to_dict()}
+                                             for i, (r, k, e) in enumerate(zip(front.results, front.kinds, front.eps))],
+                    "knee": designs_json}
+    title = title or f"Pareto report: {front.study.name}, {' vs '.join(objectives)}"
+    return Report("pareto", title, provenance, sections, intro, data, stem)
+
+
+def _frame_rows(frame) -> list[dict]:
+    return [{"point": int(i), **row} for i, row in zip(frame.index, frame.to_dict("records"))]

@@ -1,0 +1,257 @@
+"""The report's figures, each a function of results that returns a matplotlib Figure.
+
+Figures are built as ``matplotlib.figure.Figure`` on an Agg canvas: no pyplot, no GUI backend,
+no global figure registry. matplotlib is imported inside the functions only. Each design
+figure takes `designs`, a list of (label, SizingResult): the first is the design under review,
+a second one (the Table 1 machine, say) is drawn beside it.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..pareto import objective_value
+from ..physics.discrete import simulate_cutters
+from ..physics.forces import axle_force_ratios
+from ..sizing.result import SizingResult
+from ..units import to_display
+from .document import objective_base, objective_label, pretty_unit, shown
+
+Designs = Sequence[tuple[str, SizingResult]]
+
+STYLE = {"font.size": 9, "axes.titlesize": 10, "axes.labelsize": 9, "legend.fontsize": 8,
+         "xtick.labelsize": 8, "ytick.labelsize": 8, "axes.grid": True, "grid.alpha": 0.3,
+         "axes.spines.top": False, "axes.spines.right": False, "savefig.facecolor": "white"}
+DESIGN_COLOURS = ("#1f5aa6", "#c0392b", "#2e8b57")
+DESIGN_MARKERS = ("o", "X", "D")
+CUTTER_SAMPLES = 1200  # per pitch: plenty for a smooth curve; the physics tests use 4000
+
+
+def _figure(width: float = 6.4, height: float = 3.6, ncols: int = 1, into=None):
+    """A new Figure on an Agg canvas, or `into` (a SubFigure of a PDF page) when given."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = into
+    if fig is None:
+        fig = Figure(figsize=(width, height), layout="constrained")
+        FigureCanvasAgg(fig)
+    axes = fig.subplots(1, ncols, squeeze=False)[0]
+    return fig, list(axes)
+
+
+def _styled(function):
+    """Run a plotting function under the report's rc style (fonts, grid) without touching
+    the caller's global rcParams."""
+    def wrapper(*args, **kwargs):
+        import matplotlib
+
+        with matplotlib.rc_context(STYLE):
+            return function(*args, **kwargs)
+    wrapper.__name__ = function.__name__
+    wrapper.__doc__ = function.__doc__
+    return wrapper
+
+
+def _kN(value: float) -> float:
+    return value / 1e3
+
+
+# -- the drum ----------------------------------------------------------------------------------
+@_styled
+def axle_force_figure(designs: Designs, into=None):
+    """H/F_t and V/F_t against d/R (eqs 31-34) for each design's K, operating points marked."""
+    fig, (ax,) = _figure(into=into)
+    x = np.linspace(1e-4, 2.0, 600)
+    for j, K in enumerate(dict.fromkeys(r.outputs["K"] for _, r in designs)):
+        h, v = axle_force_ratios(x, K)
+        ax.plot(x, h, color="#1f5aa6", lw=1.6, ls=("-", "--")[j % 2], label=f"H/F$_t$ (K = {K:g})")
+        ax.plot(x, v, color="#d4820f", lw=1.6, ls=("-", "--")[j % 2], label=f"V/F$_t$ (K = {K:g})")
+    for i, (label, r) in enumerate(designs):
+        xo, ho, vo = r.outputs["d_over_R"], r.outputs["H_over_F_t"], r.outputs["V_over_F_t"]
+        colour, marker = DESIGN_COLOURS[i % 3], DESIGN_MARKERS[i % 3]
+        ax.plot([xo, xo], [vo, ho], color=colour, lw=0.8, ls=":")
+        ax.plot([xo, xo], [ho, vo], ls="none", marker=marker, ms=7, mfc="white", mec=colour, mew=1.8,
+                label=f"{label}: d/R = {xo:.3g}, H/F$_t$ = {ho:.3g}, V/F$_t$ = {vo:.3g}")
+    ax.axhline(0.0, color="0.3", lw=0.7)
+    ax.set_xlim(0.0, 2.0)
+    ax.set_xlabel("depth ratio d/R")
+    ax.set_ylabel("axle force / net cutting force")
+    ax.set_title("Axle forces per unit cutting force (H: thrust along the track, V: down thrust)")
+    ax.legend(loc="best", frameon=False)
+    return fig
+
+
+@_styled
+def force_per_angle_figure(designs: Designs, into=None):
+    """f'_theta and f'_R = (m n / 2 pi) f(theta) over theta in [0, theta_m] (eqs 16-20)."""
+    fig, (ax,) = _figure(into=into)
+    for i, (label, r) in enumerate(designs):
+        o = r.outputs
+        theta = np.linspace(0.0, o["theta_m"], 400)
+        density = o["m"] * o["n"] / (2.0 * math.pi)
+        chip = o["U"] * np.sin(theta) / (o["f"] * o["n"])
+        f_theta = density * (o.get("A_theta", 0.0) + o["k_theta"] * chip / o["r"])
+        f_R = density * (o.get("A_R", 0.0) + o["k_R"] * chip / o["r"])
+        colour = DESIGN_COLOURS[i % 3]
+        deg = np.degrees(theta)
+        ax.plot(deg, _kN(f_theta), color=colour, lw=1.8,
+                label=f"{label}: f'$_\\theta$ (integral F$_t$ = {_kN(o['F_t']):.4g} kN)")
+        ax.plot(deg, _kN(f_R), color=colour, lw=1.4, ls="--", label=f"{label}: f'$_R$")
+        ax.fill_between(deg, 0.0, _kN(f_theta), color=colour, alpha=0.08)
+        ax.axvline(math.degrees(o["theta_m"]), color=colour, lw=0.8, ls=":")
+        ax.annotate(f"θ$_m$ = {math.degrees(o['theta_m']):.1f}°", (math.degrees(o["theta_m"]), 0.0),
+                    xytext=(-4, 4), textcoords="offset points", ha="right", va="bottom", color=colour,
+                    fontsize=8)
+    ax.set_xlim(left=0.0)
+    ax.set_ylim(bottom=0.0)
+    ax.set_xlabel("angle from entry θ [deg]")
+    ax.set_ylabel("force per unit angle [kN/rad]")
+    ax.set_title("Tool force around the drum, all rings (m n / 2π) f(θ)")
+    ax.legend(loc="best", frameon=False)
+    return fig
+
+
+def cutter_history(r: SizingResult):
+    """The discrete cutters of a design over one pitch (the report's source of peak loads)."""
+    o = r.outputs
+    return simulate_cutters(o["R"], o["m"], o["n"], o["d"], o["U"], o["f"], o["k_theta"], o["k_R"], o["r"],
+                            o.get("A_theta", 0.0), o.get("A_R", 0.0), samples=CUTTER_SAMPLES)
+
+
+@_styled
+def cutter_torque_figure(designs: Designs, into=None):
+    """Torque over one cutter pitch from the m*n discrete cutters, against its mean and T_act."""
+    fig, axes = _figure(width=6.4 if len(designs) == 1 else 9.6, ncols=len(designs), into=into)
+    for i, ((label, r), ax) in enumerate(zip(designs, axes)):
+        o = r.outputs
+        hist = cutter_history(r)
+        deg = np.degrees(hist.phase)
+        ax.plot(deg, _kN(hist.T), color=DESIGN_COLOURS[i % 3], lw=1.8, label="discrete cutters T(ψ)")
+        ax.axhline(_kN(o["T"]), color="0.25", lw=1.2, ls="--", label=f"mean T (eq 22) = {_kN(o['T']):.4g} kN·m")
+        ax.axhline(_kN(o["T_peak_bound"]), color="#7d3c98", lw=1.0, ls=":",
+                   label=f"bound T + R f$_{{\\theta,max}}$ = {_kN(o['T_peak_bound']):.4g} kN·m")
+        if "T_act" in o:
+            ax.axhline(_kN(o["T_act"]), color="#c0392b", lw=1.6, label=f"rated T$_{{act}}$ = {_kN(o['T_act']):.4g} kN·m")
+        peak, mean = hist.peak("T"), hist.mean("T")
+        ax.set_title(f"{label}: m = {int(o['m'])}, n = {int(o['n'])}; peak {_kN(peak):.4g} kN·m, "
+                     f"peak/mean {peak / mean:.3f}" if mean > 0 else label)
+        ax.set_xlim(deg[0] - 0.5 * (deg[1] - deg[0]), deg[-1] + 0.5 * (deg[1] - deg[0]))
+        top = max(_kN(peak), _kN(o.get("T_act", 0.0)), _kN(o["T_peak_bound"]))
+        ax.set_ylim(0.0, 1.18 * top)
+        ax.set_xlabel("drum rotation within one pitch 360°/(m n) [deg]")
+        ax.set_ylabel("drum torque [kN·m]")
+        ax.legend(loc="lower right", frameon=True, framealpha=0.85)
+    return fig
+
+
+POWER_PARTS = (("P_r", "cutting P$_r$", "#1f5aa6"), ("P_H", "thrust P$_H$", "#d4820f"),
+               ("losses", "friction + tool drag (P$_L$ − P$_{aux}$)", "#7f8c8d"),
+               ("P_aux", "auxiliaries P$_{aux}$", "#bdc3c7"))
+
+
+def power_parts(r: SizingResult) -> dict[str, float]:
+    """P_T split as the figure shows it (W): P_r, P_H, the tip losses of P_L, P_aux."""
+    o = r.outputs
+    return {"P_r": o["P_r"], "P_H": o["P_H"], "losses": o["P_L"] - o.get("P_aux", 0.0), "P_aux": o.get("P_aux", 0.0)}
+
+
+@_styled
+def power_figure(designs: Designs, into=None):
+    """The power breakdown P_T = P_r + P_H + P_L as stacked bars, against the installed P_max."""
+    fig, (ax,) = _figure(height=1.5 + 0.75 * len(designs), into=into)
+    labels = [label for label, _ in designs][::-1]
+    for row, (label, r) in enumerate(designs[::-1]):
+        left = 0.0
+        for key, name, colour in POWER_PARTS:
+            width = power_parts(r)[key] / 1e3
+            ax.barh(row, width, left=left, color=colour, height=0.55, edgecolor="white",
+                    label=name if row == 0 else None)
+            if width > 0.06 * max(r.outputs["P_T"] / 1e3, 1e-9):
+                ax.text(left + width / 2, row, f"{width:.0f}", ha="center", va="center", fontsize=8,
+                        color="white" if key in ("P_r", "losses") else "black")
+            left += width
+        ax.text(left, row, f"  P$_T$ = {shown('P_T', r.outputs['P_T'])} kW ({shown('P_T', r.outputs['P_T'], 'PS', 4)} PS)",
+                va="center", fontsize=8)
+    limits = {r.outputs["P_max"] for _, r in designs if "P_max" in r.outputs}
+    for P_max in limits:
+        ax.axvline(P_max / 1e3, color="#c0392b", lw=1.4, ls="--", label=f"installed P$_{{max}}$ = {P_max / 1e3:.4g} kW")
+    ax.set_yticks(range(len(labels)), labels)
+    ax.grid(axis="y", visible=False)
+    right = max([r.outputs["P_T"] for _, r in designs] + list(limits)) / 1e3
+    ax.set_xlim(0.0, 1.35 * right)
+    ax.set_xlabel("power [kW]")
+    ax.set_title("Power breakdown (P$_A$, accelerating the cuttings, is reported but not in P$_T$)")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.35 - 0.05 * len(designs)), ncol=3, frameon=False)
+    return fig
+
+
+# -- the front ---------------------------------------------------------------------------------
+def _objective_shown(result: SizingResult, name: str) -> float:
+    base = objective_base(name)
+    return to_display(base, abs(objective_value(result, name)) if name.startswith("-")
+                      else objective_value(result, name))
+
+
+def constraint_colours(names: Sequence[str]) -> dict[str, str]:
+    """One colour per binding constraint, stable for a given set of names."""
+    palette = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+               "#bcbd22", "#7f7f7f")
+    return {name: palette[i % len(palette)] for i, name in enumerate(sorted(set(names)))}
+
+
+@_styled
+def front_figure(front, binding: Sequence[str] | None = None,
+                 highlights: Sequence[tuple[str, SizingResult]] = (), into=None):
+    """The front in objective space, a panel per pair of objectives (one for two, three for
+    three): Pareto-optimal points coloured by their binding constraint, dominated ones grey,
+    the knee starred, the designs in `highlights` ringed and named."""
+    objectives = tuple(front.objectives)
+    pairs = [(0, 1)] if len(objectives) == 2 else [(0, 1), (0, 2), (1, 2)]
+    fig, axes = _figure(width=6.4 if len(pairs) == 1 else 12.0, height=4.0, ncols=len(pairs), into=into)
+    if binding is None:
+        frame = front.to_frame()
+        binding = ["" if not isinstance(b, str) else b for b in frame.get("binding", [""] * len(frame))]
+    optimal = set(front.optimal)
+    solved = front.solved
+    colours = constraint_colours([binding[i] or "none" for i in optimal])
+    failed = len(front.results) - len(solved)
+    for ax, (a, b) in zip(axes, pairs):
+        xa, yb = objectives[a], objectives[b]
+        pts = {i: (_objective_shown(front.results[i], xa), _objective_shown(front.results[i], yb)) for i in solved}
+        dominated = [i for i in solved if i not in optimal]
+        if dominated:
+            ax.scatter([pts[i][0] for i in dominated], [pts[i][1] for i in dominated], s=28, facecolors="none",
+                       edgecolors="0.6", label="dominated", zorder=2)
+        if len(objectives) == 2 and optimal:
+            order = sorted(optimal, key=lambda i: pts[i][0])
+            ax.plot([pts[i][0] for i in order], [pts[i][1] for i in order], color="0.75", lw=1.0, zorder=1)
+        for name, colour in colours.items():
+            rows = [i for i in optimal if (binding[i] or "none") == name]
+            ax.scatter([pts[i][0] for i in rows], [pts[i][1] for i in rows], s=40, color=colour,
+                       edgecolors="white", linewidths=0.6, label=f"binding: {name}", zorder=3)
+        if front.knee is not None:
+            kx, ky = pts[front.knee]
+            ax.scatter([kx], [ky], marker="*", s=260, facecolors="none", edgecolors="black", linewidths=1.2,
+                       label=f"knee (point {front.knee})", zorder=4)
+        for j, (label, r) in enumerate(highlights):
+            if not r.outputs:
+                continue
+            hx, hy = _objective_shown(r, xa), _objective_shown(r, yb)
+            colour = DESIGN_COLOURS[j % 3]
+            ax.scatter([hx], [hy], marker=DESIGN_MARKERS[j % 3], s=110, facecolors="none", edgecolors=colour,
+                       linewidths=2.0, label=label, zorder=5)
+            ax.annotate(label, (hx, hy), xytext=(8, -10 - 12 * j), textcoords="offset points", fontsize=8,
+                        color=colour)
+        ax.set_xlabel(objective_label(xa))
+        ax.set_ylabel(objective_label(yb))
+    title = f"Pareto front: {' vs '.join(objective_label(o) for o in objectives)}"
+    if failed:
+        title += f" ({failed} failed point{'s' if failed > 1 else ''} not shown)"
+    fig.suptitle(title, fontsize=10)
+    handles, labels = axes[0].get_legend_handles_labels()
+    axes[-1].legend(handles, labels, loc="best", frameon=True, framealpha=0.85)
+    return fig
+
