@@ -1,5 +1,5 @@
 # Quick start: `make study` then `make test`. Needs only Python 3.11 and make.
-PYTHON ?= python3.11
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
@@ -21,8 +21,12 @@ $(TSTAMP): pyproject.toml | $(PY)
 
 install: $(STAMP)
 
+# The reference study end to end: the paper reproduction, the optimum's design-review report
+# (beside the paper's Table 1 machine) and the Pareto fronts with their reports.
 study: $(STAMP)
 	$(PY) studies/vu2017_reproduction.py --out out/vu2017
+	$(VENV)/bin/trenchopt report studies/kiost_utv.toml --out out/kiost_utv --format html,md,pdf
+	$(VENV)/bin/trenchopt pareto studies/kiost_utv.toml --out out/kiost_utv --format html,md,pdf
 
 test: $(STAMP) $(TSTAMP)
 	TRENCHOPT_SLOW=1 $(PY) -m pytest -q
@@ -32,6 +36,7 @@ test-fast: $(STAMP) $(TSTAMP)
 
 bench: $(TSTAMP)
 	$(PY) studies/bench_sizing.py
+	$(PY) studies/bench_pareto.py
 
 clean:
 	rm -rf out .pytest_cache
