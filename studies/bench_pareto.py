@@ -1,0 +1,480 @@
+#!/usr/bin/env python
+"""Benchmark of trenchopt's Pareto front against pymoo's NSGA-II on the reference study.
+
+Not a test: one run prints wall (and CPU) times and front-quality figures on this machine for
+
+1. trenchopt's front of mass vs production, objectives ("mass", "-vdot"), on studies/kiost_utv.toml
+   with vdot_required = 0.01245 m^3/s (the production front of sizing.md): compute_front with exact
+   integers (branch-and-bound at every point), `--points` points (50); one warm-up run (imports,
+   Ipopt's plugin), then the median of `--repeat` (3) timed runs. Target <= 5 s.
+   And the continuous-only variant: the same front with m and n fixed (study.fix) at the integers
+   of optimize() on that same study (`--fix-from reference`: of the reference study at its own
+   vdot_required = 0.02 m^3/s instead). Target <= 0.5 s.
+2. pymoo NSGA-II (`--pop` 100, `--gens` 200, `--seed` 1) on the same problem: the study's free
+   variables and bounds (R, B, m, n, U, f, mass, T_act, X1); m and n integer: every individual is
+   repaired by rounding its m and n columns to the nearest integer (a Repair on those two
+   indices only, applied to the initial sampling and to every offspring after SBX(eta=15,
+   prob=0.9) and PM(eta=20), pymoo's NSGA-II defaults) -- so every evaluated design is an integer
+   design; the physics is trenchopt.model.evaluate on numpy arrays, the whole population at once
+   (elementwise=False); constraints: every row of the study's enabled groups, g = violation /
+   row_scale <= 0 (row_scale of SizingProblem); objectives mass and -vdot. Pymoo's
+   feasibility-first constraint handling. One short warm-up run, then the median of `--repeat`
+   timed runs at the same seed.
+3. for both: wall time, the number of non-dominated feasible points, the hypervolume computed
+   the same way for both (objectives normalised by ONE ideal/nadir: those of trenchopt's
+   front's non-dominated points; reference 1.1 in each; trenchopt.indicators.hypervolume), the
+   share of NSGA-II's final non-dominated feasible points that a trenchopt front point WEAKLY
+   dominates (f_t <= f_N + tol in every normalised objective, tol = 1e-6) -- and the NSGA-II
+   points that STRICTLY dominate a trenchopt point (f_N <= f_t + tol in all, f_N < f_t - tol in
+   one), which would mean a local optimum in trenchopt's sub-problems; the speed ratio
+   t_NSGA-II / t_trenchopt. Targets: ratio >= 10 at equal or better hypervolume.
+   Untimed cross-check (--no-check skips it): trenchopt's exact sub-problem at each NSGA-II
+   point's own production (least mass at vdot >= vdot_N), which says how far NSGA-II's points
+   are from the true front between trenchopt's discrete points too.
+
+    .venv/bin/python studies/bench_pareto.py           # default, < 3 min
+    .venv/bin/python studies/bench_pareto.py --quick   # smoke run: 25 points, 40 generations, 1 repeat
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from trenchopt.indicators import Normalisation, hypervolume, non_dominated
+from trenchopt.model import evaluate
+from trenchopt.pareto import compute_front, objective_value
+from trenchopt.sizing.problem import SizingProblem
+from trenchopt.sizing.solve import optimize, solve_lexicographic
+from trenchopt.study import Study
+
+STUDY = Path(__file__).resolve().with_name("kiost_utv.toml")
+OBJECTIVES = ("mass", "-vdot")
+VDOT_FLOOR = 0.01245  # m^3/s: the paper's rate, the floor of the production front
+REFERENCE = 1.1  # hypervolume reference point, normalised, in each objective
+TOL = 1e-6  # dominance tolerance, normalised objectives
+GAP_TOL = 1e-6  # relative mass: an NSGA-II point lighter than trenchopt's exact sub-problem by more
+TARGET_FRONT = 5.0  # s, 50 points, exact integers
+TARGET_CONT = 0.5  # s, 50 points, m and n fixed
+TARGET_RATIO = 10.0
+
+
+# -- timing ----------------------------------------------------------------------------------
+@dataclass
+class Timing:
+    wall: list = field(default_factory=list)
+    cpu: list = field(default_factory=list)
+
+    def run(self, fn, *args, **kwargs):
+        t0, c0 = time.perf_counter(), time.process_time()
+        out = fn(*args, **kwargs)
+        self.wall.append(time.perf_counter() - t0)
+        self.cpu.append(time.process_time() - c0)
+        return out
+
+    @property
+    def median(self) -> float:
+        return float(np.median(self.wall))
+
+    @property
+    def cpu_median(self) -> float:
+        return float(np.median(self.cpu))
+
+    def spread(self) -> str:
+        return f"{min(self.wall):.3f}-{max(self.wall):.3f} s" if len(self.wall) > 1 else "-"
+
+
+def fmt_s(x: float) -> str:
+    return "-" if not math.isfinite(x) else (f"{x * 1e3:.1f} ms" if x < 1 else f"{x:.3f} s")
+
+
+def contention(repeat: int = 7) -> float:
+    """Median wall/CPU of a pure-Python busy loop: ~1 idle, > 1 when waiting for a CPU."""
+    ratios = []
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        s = 0
+        for i in range(50_000):
+            s += i * i
+        ratios.append((time.perf_counter() - t0) / max(time.process_time() - c0, 1e-9))
+    return float(np.median(ratios))
+
+
+# -- the same problem on numpy, population at once -------------------------------------------
+class NumpySizing:
+    """The study's sizing problem in SI on numpy arrays: X (pop, n_var) in study.variables order;
+    F = (mass, -vdot); G = row.violation / row_scale, <= 0 feasible (every enabled row)."""
+
+    def __init__(self, study: Study):
+        sp = SizingProblem(study)
+        self.study = study
+        self.names = list(study.variables)
+        self.lower = np.array([v.lower for v in study.variables.values()])
+        self.upper = np.array([v.upper for v in study.variables.values()])
+        self.integer = np.array([v.integer for v in study.variables.values()])
+        self.rows = sp.rows
+        self.row_scale = np.asarray(sp.row_scale, dtype=float)
+        self.params = {k: float(study.value(k)) for k in sp.param_names}
+
+    def namespace(self, X: np.ndarray) -> dict:
+        ns = dict(self.params)
+        ns.update({k: X[:, i] for i, k in enumerate(self.names)})
+        ns.update(evaluate(ns, self.study.law, "mass_model"))
+        return ns
+
+    def evaluate(self, X: np.ndarray):
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        npop = X.shape[0]
+        with np.errstate(all="ignore"):
+            ns = self.namespace(X)
+            F = np.column_stack([np.broadcast_to(-ns[k[1:]] if k.startswith("-") else ns[k], (npop,))
+                                 for k in OBJECTIVES]).astype(float)
+            G = np.column_stack([np.broadcast_to(r.violation(ns), (npop,)) for r in self.rows]).astype(float)
+            G = G / self.row_scale
+        G[~np.isfinite(G)] = 1e6  # a NaN design (outside the model's domain) is infeasible
+        F[~np.isfinite(F)] = 1e12
+        return F, G
+
+
+def pymoo_problem(np_problem: NumpySizing):
+    from pymoo.core.problem import Problem
+
+    class Sizing(Problem):
+        def __init__(self):
+            super().__init__(n_var=len(np_problem.names), n_obj=len(OBJECTIVES),
+                             n_ieq_constr=len(np_problem.rows), xl=np_problem.lower, xu=np_problem.upper,
+                             elementwise=False)
+
+        def _evaluate(self, X, out, *args, **kwargs):
+            out["F"], out["G"] = np_problem.evaluate(X)
+
+    return Sizing()
+
+
+def integer_repair(columns: np.ndarray):
+    from pymoo.core.repair import Repair
+
+    class RoundIntegers(Repair):
+        """pymoo's RoundingRepair, on the integer columns only (m, n); bounds are integers."""
+
+        def _do(self, problem, X, **kwargs):
+            X = np.array(X, dtype=float)
+            X[:, columns] = np.clip(np.round(X[:, columns]), problem.xl[columns], problem.xu[columns])
+            return X
+
+    return RoundIntegers()
+
+
+def run_nsga2(problem, repair, pop: int, gens: int, seed: int):
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.optimize import minimize
+
+    algorithm = NSGA2(pop_size=pop, repair=repair)  # SBX(eta=15, prob=0.9), PM(eta=20): defaults
+    return minimize(problem, algorithm, ("n_gen", gens), seed=seed, verbose=False)
+
+
+def final_front(res, np_problem: NumpySizing):
+    """The final population's feasible, non-dominated points: (X, F), duplicates kept once."""
+    X = res.pop.get("X").astype(float)
+    F, G = np_problem.evaluate(X)  # re-evaluated: the same numbers pymoo saw
+    feasible = np.all(G <= 0.0, axis=1)
+    X, F = X[feasible], F[feasible]
+    if len(F) == 0:
+        return X, F, int(feasible.sum())
+    keep = non_dominated(F)
+    X, F = X[keep], F[keep]
+    _, first = np.unique(np.round(F, 10), axis=0, return_index=True)
+    first = np.sort(first)
+    return X[first], F[first], int(feasible.sum())
+
+
+# -- trenchopt's fronts ----------------------------------------------------------------------
+def front_arrays(front):
+    rows = front.optimal
+    F = np.array([[objective_value(front.results[i], k) for k in OBJECTIVES] for i in rows])
+    return rows, F
+
+
+def hv(F: np.ndarray, norm: Normalisation) -> float:
+    if len(F) == 0:
+        return 0.0
+    return hypervolume(norm(F), np.full(F.shape[1], REFERENCE))
+
+
+def dominance(Ft: np.ndarray, Fn: np.ndarray, norm: Normalisation):
+    """weak[j]: some trenchopt point weakly dominates NSGA-II point j; strict[j]: the trenchopt
+    points NSGA-II point j strictly dominates (normalised objectives, tolerance TOL)."""
+    Zt, Zn = norm(Ft), norm(Fn)
+    weak = np.array([bool(np.any(np.all(Zt <= z + TOL, axis=1))) for z in Zn], dtype=bool)
+    strict = [np.flatnonzero(np.all(z <= Zt + TOL, axis=1) & np.any(z < Zt - TOL, axis=1)) for z in Zn]
+    return weak, strict
+
+
+def design_text(names, x) -> str:
+    parts = []
+    for k, v in zip(names, x):
+        if k in ("m", "n"):
+            parts.append(f"{k}={int(round(v))}")
+        elif k == "f":
+            parts.append(f"f={v * 60:.2f}rpm")
+        elif k in ("mass", "T_act"):
+            parts.append(f"{k}={v:.1f}")
+        else:
+            parts.append(f"{k}={v:.5g}")
+    return " ".join(parts)
+
+
+def exact_check(study: Study, Fn: np.ndarray):
+    """trenchopt's least mass at vdot >= vdot_N for each NSGA-II point (one exact-integer
+    lexicographic sub-problem each, warm-started in order of production): (masses, designs, ok)."""
+    ties = tuple(o for o in study.objective if o not in OBJECTIVES)
+    problem = SizingProblem(study, OBJECTIVES + ties)
+    order = np.argsort(Fn[:, 1])[::-1]  # lowest production first
+    masses = np.full(len(Fn), math.nan)
+    designs: list = [None] * len(Fn)
+    start, incumbent = None, None
+    for j in order:
+        r, sol = solve_lexicographic(study, OBJECTIVES, problem=problem, eps={"-vdot": float(Fn[j, 1])},
+                                     polish=ties, start=start, incumbent=incumbent, diagnose_failure=False)
+        if r.success:
+            masses[j] = objective_value(r, "mass")
+            designs[j] = r.design
+            start = sol or start
+            incumbent = {k: int(round(r.design[k])) for k in ("m", "n") if k in study.variables}
+    return masses, designs
+
+
+def integers_of(front) -> str:
+    pairs = sorted({(int(round(front.results[i].design["m"])), int(round(front.results[i].design["n"])))
+                    for i in front.optimal if "m" in front.results[i].design})
+    return ", ".join(f"{m}x{n}" for m, n in pairs) if pairs else "fixed"
+
+
+# -- the benchmark ---------------------------------------------------------------------------
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="smoke run: 25 points, 40 generations, 1 repeat")
+    ap.add_argument("--points", type=int, default=None, help="front points (default 50; quick 25)")
+    ap.add_argument("--pop", type=int, default=100, help="NSGA-II population (default 100)")
+    ap.add_argument("--gens", type=int, default=None, help="NSGA-II generations (default 200; quick 40)")
+    ap.add_argument("--seed", type=int, default=1, help="NSGA-II seed (default 1)")
+    ap.add_argument("--repeat", type=int, default=None, help="timed repeats after the warm-up (default 3; quick 1)")
+    ap.add_argument("--fix-from", choices=("front", "reference"), default="front",
+                    help="integers of the continuous variant: optimize() of the front's study "
+                         "(vdot >= 0.01245, default) or of the reference study (vdot >= 0.02)")
+    ap.add_argument("--no-check", action="store_true",
+                    help="skip the exact sub-problem at each NSGA-II point's production")
+    ap.add_argument("--study", type=Path, default=STUDY)
+    args = ap.parse_args(argv)
+    points = args.points or (25 if args.quick else 50)
+    gens = args.gens or (40 if args.quick else 200)
+    repeat = max(1, args.repeat or (1 if args.quick else 3))
+    scale = points / 50.0  # the targets are for 50 points; a smaller run is judged pro rata
+
+    t_start = time.perf_counter()
+    load0, busy0 = os.getloadavg(), contention()
+    print(f"bench_pareto: {args.study.name}; python {sys.version.split()[0]}; {os.cpu_count()} CPUs; "
+          f"load average {load0[0]:.2f} at start")
+    base = Study.from_toml(args.study)
+    study = base.with_limits(vdot_required=VDOT_FLOOR)
+    problems: list[str] = []
+
+    # -- 1. trenchopt, exact integers --------------------------------------------------------
+    compute_front(study, OBJECTIVES, points, progress=False)  # warm-up: imports, Ipopt's plugin
+    t_front = Timing()
+    fronts = [t_front.run(compute_front, study, OBJECTIVES, points, progress=False) for _ in range(repeat)]
+    front = fronts[-1]
+    hvs = [f.hypervolume for f in fronts]
+    if max(hvs) - min(hvs) > 1e-9:
+        problems.append(f"trenchopt's front is not repeatable: hypervolume {min(hvs):.6f} .. {max(hvs):.6f}")
+    failed = len(front.results) - len(front.solved)
+    if failed:
+        problems.append(f"trenchopt's front: {failed} of {len(front.results)} points failed")
+    rows_t, Ft = front_arrays(front)
+    norm = front.normalisation  # THE common normalisation of every hypervolume below
+
+    # -- 1b. trenchopt, m and n fixed ------------------------------------------------------------
+    ref = optimize(study if args.fix_from == "front" else base)
+    m_ref, n_ref = int(round(ref.design["m"])), int(round(ref.design["n"]))
+    cont_study = study.fix("m", m_ref).fix("n", n_ref)
+    compute_front(cont_study, OBJECTIVES, points, progress=False)  # warm-up
+    t_cont = Timing()
+    conts = [t_cont.run(compute_front, cont_study, OBJECTIVES, points, progress=False) for _ in range(repeat)]
+    cont = conts[-1]
+    _, Fc = front_arrays(cont)
+
+    # -- 2. NSGA-II ------------------------------------------------------------------------------
+    npp = NumpySizing(study)
+    # the numpy problem agrees with trenchopt's at trenchopt's own points
+    Xt = np.array([[front.results[i].design[k] for k in npp.names] for i in rows_t])
+    Ft_np, Gt_np = npp.evaluate(Xt)
+    d_obj = float(np.max(np.abs(norm(Ft_np) - norm(Ft))))
+    g_max = float(np.max(Gt_np))
+    if d_obj > 1e-8 or g_max > 1e-6:
+        problems.append(f"numpy problem vs trenchopt at trenchopt's points: objectives differ by {d_obj:.1e} "
+                        f"(normalised), largest scaled row {g_max:.1e}")
+    pproblem = pymoo_problem(npp)
+    repair = integer_repair(np.flatnonzero(npp.integer))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        run_nsga2(pproblem, repair, args.pop, 3, args.seed)  # warm-up: pymoo's imports
+        t_ga = Timing()
+        results = [t_ga.run(run_nsga2, pproblem, repair, args.pop, gens, args.seed) for _ in range(repeat)]
+    res = results[-1]
+    t_eval = Timing()
+    Xpop = res.pop.get("X").astype(float)
+    for _ in range(20):
+        t_eval.run(npp.evaluate, Xpop)
+    Xn, Fn, n_feasible = final_front(res, npp)
+    n_evals = res.algorithm.evaluator.n_eval
+    if len(Fn) == 0:
+        problems.append("NSGA-II found no feasible point")
+
+    # -- 3. indicators ---------------------------------------------------------------------------
+    hv_t, hv_n, hv_c = hv(Ft, norm), hv(Fn, norm), hv(Fc, norm)
+    weak, strict = dominance(Ft, Fn, norm) if len(Fn) else (np.zeros(0, bool), [])
+    beats = [j for j, s in enumerate(strict) if len(s)]
+    ratio = t_ga.median / t_front.median
+    ratio_c = t_ga.median / t_cont.median
+    # NSGA-II's reach: inside trenchopt's range of production?
+    vdot_t = -Ft[:, 1]
+    outside = int(np.sum(-Fn[:, 1] > vdot_t.max() * (1 + 1e-9))) if len(Fn) else 0
+    if outside:
+        problems.append(f"{outside} NSGA-II points produce more than trenchopt's max-production anchor "
+                        f"({vdot_t.max():.6g} m^3/s): the anchor is not the global maximum")
+
+    check = None
+    if not args.no_check and len(Fn):
+        t_chk = Timing()
+        masses, designs = t_chk.run(exact_check, study, Fn)
+        gap = (Fn[:, 0] - masses) / masses
+        check = (masses, designs, gap, t_chk.median)
+
+    # -- the table -------------------------------------------------------------------------------
+    load1, busy1 = os.getloadavg(), contention()
+    print(f"problem: {len(npp.names)} variables ({', '.join(npp.names)}; m, n integer), {len(npp.rows)} rows "
+          f"({len(base.constraints)} groups), objectives {OBJECTIVES}, vdot_required = {VDOT_FLOOR} m^3/s")
+    print(f"common normalisation (trenchopt's exact front, its {len(Ft)} non-dominated points): "
+          f"ideal mass = {norm.ideal[0]:.3f} kg, -vdot = {norm.ideal[1]:.6g} m^3/s; nadir mass = "
+          f"{norm.nadir[0]:.3f} kg, -vdot = {norm.nadir[1]:.6g} m^3/s; z = (f - ideal)/(nadir - ideal), "
+          f"hypervolume reference ({REFERENCE}, {REFERENCE}) -> at most {REFERENCE ** 2:.2f}")
+    print(f"continuous variant: m = {m_ref}, n = {n_ref} (optimize() of the "
+          f"{'front' if args.fix_from == 'front' else 'reference'} study, vdot >= "
+          f"{VDOT_FLOOR if args.fix_from == 'front' else base.limits['vdot_required']} m^3/s)")
+    print(f"NSGA-II: pop {args.pop}, {gens} generations, seed {args.seed}, {n_evals} evaluations; m, n rounded "
+          f"by a Repair on their columns after sampling, SBX(15, 0.9) and PM(20); final population "
+          f"{len(Xpop)}, feasible {n_feasible}; numpy evaluation of the population "
+          f"{fmt_s(t_eval.median)} (so {fmt_s(t_eval.median * n_evals / len(Xpop))} of model time in the run)")
+    print(f"numpy problem at trenchopt's points: objectives agree to {d_obj:.1e} (normalised), "
+          f"largest scaled row {g_max:+.1e}")
+    for label, fr in (("exact", front), ("m, n fixed", cont)):
+        st = [r.solver for r in fr.results]
+        print(f"trenchopt {label}: {len(fr.results)} points, {sum(x.get('solves', 0) for x in st)} Ipopt solves, "
+              f"{sum(x.get('nodes', 0) for x in st)} nodes, {sum(x.get('iterations', 0) for x in st)} iterations; "
+              f"Ipopt time of the integer searches {fmt_s(sum(x.get('ipopt_time', 0.0) for x in st))}, "
+              f"problem build {fmt_s(st[0].get('build_time', math.nan))} (once); front wall {fmt_s(fr.wall_time)}")
+    print()
+
+    name_w = 34
+    head = (f"{'':<{name_w}} {'wall med':>9} {'CPU med':>9} {'spread':>15} {'ND feas':>7} {'HV':>8}  "
+            f"{'integers on the front'}")
+    print(head)
+    print("-" * max(len(head), 100))
+    print(f"{'trenchopt, exact integers':<{name_w}} {fmt_s(t_front.median):>9} {fmt_s(t_front.cpu_median):>9} "
+          f"{t_front.spread():>15} {len(Ft):>7} {hv_t:>8.5f}  {integers_of(front)}")
+    print(f"{'trenchopt, m, n fixed (continuous)':<{name_w}} {fmt_s(t_cont.median):>9} {fmt_s(t_cont.cpu_median):>9} "
+          f"{t_cont.spread():>15} {len(Fc):>7} {hv_c:>8.5f}  {m_ref}x{n_ref}")
+    if len(Fn):
+        pairs = sorted({(int(round(x[npp.names.index('m')])), int(round(x[npp.names.index('n')]))) for x in Xn})
+        ga_ints = ", ".join(f"{m}x{n}" for m, n in pairs)
+    else:
+        ga_ints = "-"
+    print(f"{'pymoo NSGA-II':<{name_w}} {fmt_s(t_ga.median):>9} {fmt_s(t_ga.cpu_median):>9} "
+          f"{t_ga.spread():>15} {len(Fn):>7} {hv_n:>8.5f}  {ga_ints}")
+    print()
+    print(f"points on each front: trenchopt {len(front.results)} solved points ({len(front.solved)} ok) -> "
+          f"{len(Ft)} non-dominated; production {vdot_t.min():.6g} .. {vdot_t.max():.6g} m^3/s, "
+          f"mass {Ft[:, 0].min():.1f} .. {Ft[:, 0].max():.1f} kg")
+    if len(Fn):
+        print(f"                      NSGA-II {len(Fn)} non-dominated feasible; production "
+              f"{-Fn[:, 1].max():.6g} .. {-Fn[:, 1].min():.6g} m^3/s, mass {Fn[:, 0].min():.1f} .. "
+              f"{Fn[:, 0].max():.1f} kg")
+    share = float(np.mean(weak)) if len(weak) else math.nan
+    print(f"NSGA-II's non-dominated feasible points WEAKLY dominated by a trenchopt front point "
+          f"(f_t <= f_N + {TOL:g} in every normalised objective): {int(weak.sum())} of {len(weak)} = {share:.1%}")
+    print(f"NSGA-II points that STRICTLY dominate a trenchopt front point (f_N <= f_t + {TOL:g} in all, "
+          f"< f_t - {TOL:g} in one): {len(beats)}")
+    for j in beats:
+        print(f"  NSGA-II mass {Fn[j, 0]:.3f} kg, vdot {-Fn[j, 1]:.6g} m^3/s: {design_text(npp.names, Xn[j])}")
+        for i in strict[j]:
+            r = front.results[rows_t[i]]
+            print(f"    dominates trenchopt point {rows_t[i]}: mass {Ft[i, 0]:.3f} kg, vdot {-Ft[i, 1]:.6g} m^3/s: "
+                  f"{design_text(npp.names, [r.design[k] for k in npp.names])}")
+    if check is not None:
+        masses, designs, gap, t_chk = check
+        ok = np.isfinite(gap)
+        lighter = np.flatnonzero(ok & (gap < -GAP_TOL))
+        print(f"exact check ({fmt_s(t_chk)}, untimed in the table): trenchopt's least mass at each NSGA-II point's "
+              f"own production (vdot >= vdot_N): NSGA-II's excess mass median {np.median(gap[ok]):.2e}, "
+              f"max {np.max(gap[ok]):.2e}, min {np.min(gap[ok]):.2e} (relative); "
+              f"{int((~ok).sum())} sub-problems failed; "
+              f"{len(lighter)} NSGA-II points lighter than trenchopt's exact sub-problem by > {GAP_TOL:g}")
+        for j in lighter:
+            print(f"  NSGA-II mass {Fn[j, 0]:.3f} kg at vdot {-Fn[j, 1]:.6g}: {design_text(npp.names, Xn[j])}")
+            print(f"    trenchopt {masses[j]:.3f} kg: {design_text(npp.names, [designs[j][k] for k in npp.names])}")
+        if len(lighter):
+            problems.append(f"{len(lighter)} NSGA-II points beat trenchopt's exact sub-problem at their production "
+                            "(local optima in trenchopt's sub-problems)")
+        if (~ok).any():
+            problems.append(f"{int((~ok).sum())} exact sub-problems at NSGA-II's productions failed")
+    if beats:
+        problems.append(f"{len(beats)} NSGA-II points strictly dominate trenchopt front points")
+    print()
+
+    quick = " (pro rata: %d points)" % points if points != 50 else ""
+    ratio_cpu = t_ga.cpu_median / t_front.cpu_median
+    hv_ok = hv_t >= hv_n - 1e-12
+    verdict = lambda ok: "pass" if ok else "FAIL"  # noqa: E731
+    targets = [  # (target, value on wall, value on CPU, pass on wall, pass on CPU)
+        (f"trenchopt front, exact integers <= {TARGET_FRONT * scale:g} s{quick}", fmt_s(t_front.median),
+         fmt_s(t_front.cpu_median), t_front.median <= TARGET_FRONT * scale,
+         t_front.cpu_median <= TARGET_FRONT * scale),
+        (f"trenchopt front, m, n fixed <= {TARGET_CONT * scale:g} s{quick}", fmt_s(t_cont.median),
+         fmt_s(t_cont.cpu_median), t_cont.median <= TARGET_CONT * scale, t_cont.cpu_median <= TARGET_CONT * scale),
+        (f"speed t_NSGA-II / t_trenchopt >= {TARGET_RATIO:g}", f"{ratio:.2f}x", f"{ratio_cpu:.2f}x",
+         ratio >= TARGET_RATIO, ratio_cpu >= TARGET_RATIO),
+        ("hypervolume trenchopt >= NSGA-II", f"{hv_t:.5f} vs {hv_n:.5f}", "", hv_ok, hv_ok),
+        (f"both: >= {TARGET_RATIO:g}x faster at equal or better HV", "", "",
+         ratio >= TARGET_RATIO and hv_ok, ratio_cpu >= TARGET_RATIO and hv_ok),
+    ]
+    w = max(len(t[0]) for t in targets)
+    print(f"{'target':<{w}}  {'wall':>20}  {'CPU':>9}  {'wall':4}  {'CPU':4}")
+    print("-" * (w + 45))
+    for name, v_wall, v_cpu, ok_wall, ok_cpu in targets:
+        print(f"{name:<{w}}  {v_wall:>20}  {v_cpu:>9}  {verdict(ok_wall):4}  {verdict(ok_cpu):4}")
+    print("pass/fail on the wall median (the target), and for reference on the CPU median")
+    print(f"(informative: t_NSGA-II / t_trenchopt continuous = {ratio_c:.2f}x wall, "
+          f"{t_ga.cpu_median / t_cont.cpu_median:.2f}x CPU)")
+    print()
+    ncpu = os.cpu_count() or 1
+    print(f"load average {load0[0]:.2f} -> {load1[0]:.2f} on {ncpu} CPUs; wall/CPU of a busy loop "
+          f"{busy0:.2f} -> {busy1:.2f}; repeats {repeat} after one warm-up; total {time.perf_counter() - t_start:.1f} s")
+    if max(load0[0], load1[0]) > 0.75 * ncpu or max(busy0, busy1) > 1.2:
+        print("note: the machine was busy: wall medians are inflated, CPU medians are the steadier figure")
+    if problems:
+        print("\nproblems:")
+        for p in dict.fromkeys(problems):
+            print(f"  - {p}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
