@@ -85,8 +85,12 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
             final = polished
             value = polished.f * problem.objective_scale[problem.objectives.index(name)]
             bounds[name] = value + LEXICOGRAPHIC_RTOL * max(abs(value), 1e-12)
-    primary = problem.solve({objective[0]: 1.0}, fixed=integers, eps=eps, start=final)
-    solver["solves"] += 1
+    # multipliers of the first objective at the final integer choice: the first stage's own
+    # solve when it chose the same integers (its optimum value is the same), else a re-solve
+    primary = stages[0].solution
+    if stages[0].integers != integers:
+        primary = problem.solve({objective[0]: 1.0}, fixed=integers, eps=eps, start=final)
+        solver["solves"] += 1
     if not primary.success:
         primary = stages[0].solution
         notes.append("multipliers from the first stage's integer choice")
