@@ -210,10 +210,9 @@ def test_gradients_finite_on_a_fine_sweep():
     assert np.all(np.isfinite(vals))
 
 
-@pytest.mark.xfail(strict=True, reason="0*inf: with the intercepts passed as symbols (value 0) the "
-                   "gradient at d = 2R is NaN, though with A = 0 the true slope is finite; "
-                   "reported, not fixed (the intercept terms use theta_m and sin(theta_m))")
 def test_symbolic_zero_intercepts_at_slot_milling_give_finite_gradient():
+    """Zero intercepts passed as symbols (as the sizing NLP does) must not turn the finite slope
+    at d = 2R into 0*inf = NaN."""
     p = params(d=2 * params()["R"])
     syms = {k: ca.SX.sym(k) for k in ("d", "A_theta", "A_R")}
     out = evaluate({**p, **syms})

@@ -50,6 +50,12 @@ def axle_force_ratios(x, K):
     return K * h + c, K * c - h
 
 
+def _intercept_term(A, shape):
+    """A*shape, and exactly 0 (value and gradient) when A == 0: shape may have an infinite slope
+    (theta_m, sin(theta_m) at slot milling) and 0*inf would poison the gradient."""
+    return bk.where(A == 0.0, 0.0, A * shape)
+
+
 def tool_force(k, l, r, A=0.0):
     """Affine tool force of one cutter, f = A + k*l/r (eqs 4-7; paper: A = 0) [N]."""
     return A + k * l / r
@@ -57,7 +63,7 @@ def tool_force(k, l, r, A=0.0):
 
 def net_cutting_force(m, n, k_theta, U, d, r, u_t, theta_m, A_theta=0.0):
     """F_t = m*k_theta*U*d/(r*u_t) + m*n*A_theta*theta_m/(2*pi) (eq 21) [N]."""
-    return proportional_cutting_force(m, k_theta, U, d, r, u_t) + m * n * A_theta * theta_m / (2.0 * bk.pi)
+    return proportional_cutting_force(m, k_theta, U, d, r, u_t) + m * n * _intercept_term(A_theta, theta_m) / (2.0 * bk.pi)
 
 
 def proportional_cutting_force(m, k_theta, U, d, r, u_t):
@@ -80,8 +86,8 @@ def axle_forces(F_prop, x, K, m, n, A_theta=0.0, A_R=0.0):
     h_ratio, v_ratio = axle_force_ratios(x, K)
     S = sin_exit_angle(x)
     per_angle = m * n / (2.0 * bk.pi)
-    H = h_ratio * F_prop + per_angle * (A_R * x + A_theta * S)
-    V = v_ratio * F_prop + per_angle * (A_R * S - A_theta * x)
+    H = h_ratio * F_prop + per_angle * (A_R * x + _intercept_term(A_theta, S))
+    V = v_ratio * F_prop + per_angle * (_intercept_term(A_R, S) - A_theta * x)
     return H, V
 
 
