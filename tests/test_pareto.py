@@ -95,7 +95,7 @@ def test_cli_pareto_survives_kill_9_and_resumes(tmp_path):
     done_before = len(checkpoint.read_text().splitlines()) - 1
     rerun = subprocess.run(cmd + ["--resume"], capture_output=True, text=True)
     assert rerun.returncode == 0, rerun.stderr
-    summary = json.loads((out / "front_mass_vs_vdot" / "front.json").read_text())["summary"]
+    summary = json.loads((out / "front_mass_vs_vdot" / "pareto.json").read_text())["summary"]
     assert summary["resumed"] >= done_before - 1 >= 3  # at most the point in flight is lost
     assert summary["points"] == 2 + 12
     assert rerun.stderr.strip() == ""  # no progress bar when stderr is not a terminal

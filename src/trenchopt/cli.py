@@ -139,7 +139,7 @@ def pareto(study, out, resume, points, formats, method, progress):
     """The study's Pareto fronts: data (CSV, JSON) and the Pareto report in every format."""
     from pathlib import Path
 
-    from .pareto import compute_front, front_name, write_front_data
+    from .pareto import compute_front, front_name
 
     s = _load_study(study)
     if not s.fronts:
@@ -153,7 +153,6 @@ def pareto(study, out, resume, points, formats, method, progress):
         front = compute_front(s.with_limits(**spec.limits), spec.objectives, points or spec.points,
                               checkpoint=target / "checkpoint.jsonl", resume=resume, progress=progress,
                               method=method)
-        write_front_data(front, target)
         write_report(front, target, formats=chosen)
         click.echo(f"{front}\n  -> {target}/")
     return 0
@@ -165,26 +164,33 @@ def pareto(study, out, resume, points, formats, method, progress):
 @_FORMATS
 @click.option("--compare/--no-compare", default=True, show_default=True,
               help="Set the study's [compare] design (e.g. the paper's machine) beside the optimum.")
-def report(source, out, formats, compare):
+@click.option("--front/--no-front", "with_front", default=True, show_default=True,
+              help="Compute the study's first Pareto front and mark the design on it.")
+def report(source, out, formats, compare, with_front):
     """A design-review report: of a study's optimum, or of a result saved as JSON."""
     from .report import write_report
 
     chosen = _formats(formats)
-    compared = None
+    compared = study = front = None
     if source.endswith(".json"):
         result = _load_result(source)
     else:
         from .sizing.solve import check, optimize
 
-        s = _load_study(source)
-        result = optimize(s)
-        if compare and s.compare:
-            label, design = s.compare
-            compared = (label, check(s, design))
+        study = _load_study(source)
+        result = optimize(study)
+        if compare and study.compare:
+            label, design = study.compare
+            compared = (label, check(study, design))
+        if with_front and study.fronts and result.success:
+            from .pareto import compute_front
+
+            spec = study.fronts[0]
+            front = compute_front(study.with_limits(**spec.limits), spec.objectives, spec.points)
         from .report.atomic import write_text_atomic
 
         write_text_atomic(f"{out}/result.json", result.to_json())
-    for path in write_report(result, out, formats=chosen, compare=compared):
+    for path in write_report(result, out, formats=chosen, compare=compared, study=study, front=front):
         click.echo(str(path))
     return _exit_status(result)
 

@@ -93,6 +93,12 @@ class Front:
     def knee_result(self) -> SizingResult | None:
         return None if self.knee is None else self.results[self.knee]
 
+    def _repr_html_(self) -> str:
+        """Jupyter: the Pareto report's plots and tables, inline."""
+        from .report.html import front_html
+
+        return front_html(self)
+
     # -- data ------------------------------------------------------------------------------
     def to_frame(self):
         """One row per point: status, epsilons, objectives, every variable and output, the
@@ -141,27 +147,6 @@ class Front:
 def front_name(objectives: Sequence[str]) -> str:
     """A file-system name for a front: front_mass_vs_vdot."""
     return "front_" + "_vs_".join(o.lstrip("-") for o in objectives)
-
-
-def write_front_data(front: Front, directory: str | os.PathLike) -> list[Path]:
-    """The front's points as CSV and JSON (summary, points), each written atomically."""
-    from .report.atomic import write_text_atomic
-
-    directory = Path(directory)
-    frame = front.to_frame()
-    csv = write_text_atomic(directory / "points.csv", frame.to_csv())
-    data = {"summary": _json_safe(front.summary()), "points": [r.to_dict() for r in front.results],
-            "kinds": front.kinds, "eps": front.eps}
-    js = write_text_atomic(directory / "front.json", json.dumps(data, indent=1))
-    return [csv, js]
-
-
-def _json_safe(obj):
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    return obj
 
 
 def _anchor_order(objectives: Sequence[str], k: int) -> list[str]:

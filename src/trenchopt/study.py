@@ -66,6 +66,7 @@ class Study:
     compare: tuple[str, Mapping[str, Any]] | None = None  # (label, design) a report sets beside the optimum
     source: str = ""  # the text it was read from (for the hash)
     path: str = ""
+    changes: tuple[str, ...] = ()  # fix/free/with_limits applied since it was read
 
     # -- the one mechanism: fix or free any input -------------------------------------------
     def fix(self, name: str, value: Any) -> Study:
@@ -77,7 +78,8 @@ class Study:
         _check_known(name, "fix")
         v = _parse_checked(name, value, f"fix {name}")
         variables = {k: w for k, w in self.variables.items() if k != name}
-        return dataclasses.replace(self, parameters={**self.parameters, name: v}, variables=variables)
+        return dataclasses.replace(self, parameters={**self.parameters, name: v}, variables=variables,
+                                   changes=(*self.changes, f"fix {name}={v!r}"))
 
     def free(self, name: str, lower: Any, upper: Any, start: Any = None) -> Study:
         """A copy with `name` a design variable within [lower, upper]."""
@@ -85,18 +87,25 @@ class Study:
         var = _variable(name, {"lower": lower, "upper": upper, **({"start": start} if start is not None else {})},
                         f"variables.{name}")
         parameters = {k: v for k, v in self.parameters.items() if k != name}
-        return dataclasses.replace(self, parameters=parameters, variables={**self.variables, name: var})
+        return dataclasses.replace(self, parameters=parameters, variables={**self.variables, name: var},
+                                   changes=(*self.changes, f"free {name} in [{var.lower!r}, {var.upper!r}]"))
 
     def with_limits(self, **limits: Any) -> Study:
         parsed = {k: _parse_checked(k, v, f"constraints.{k}") for k, v in limits.items()}
-        return dataclasses.replace(self, limits={**self.limits, **parsed})
+        return dataclasses.replace(self, limits={**self.limits, **parsed},
+                                   changes=(*self.changes, *(f"limit {k}={v!r}" for k, v in parsed.items())))
 
     def with_constraints(self, groups) -> Study:
-        return dataclasses.replace(self, constraints=tuple(groups))
+        return dataclasses.replace(self, constraints=tuple(groups),
+                                   changes=(*self.changes, f"constraints {','.join(groups)}"))
 
     @property
     def hash(self) -> str:
+        """sha256 (16 hex digits) of the study file's text, and of the changes made to it since
+        (so a fixed or re-limited study is told apart); of its content if built in Python."""
         text = self.source or json.dumps(self.to_dict(), sort_keys=True, default=str)
+        if self.changes:
+            text += "\n# changes\n" + "\n".join(self.changes)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def value(self, name: str) -> float:

@@ -17,8 +17,8 @@ from ..quantities import INPUTS, SIZING, quantity
 from ..sizing.result import ConstraintResult, SizingResult
 from ..units import to_display
 from . import plots
-from .document import (Figure, Paragraph, Provenance, Report, Section, Table, number, percent, report_date,
-                       shown, shown_with_second, solver_statistics, unit_of)
+from .document import (SECOND_UNITS, Figure, Paragraph, Provenance, Report, Section, Table, number, percent,
+                       pretty_unit, report_date, shown, shown_with_second, solver_statistics, unit_of)
 
 OUTPUT_GROUPS = (
     ("Kinematics and geometry", ("d_over_R", "theta_m", "u_t", "l_max", "N_a", "s", "S", "s_over_l_max")),
@@ -60,7 +60,8 @@ def failure_text(label: str, r: SizingResult, c: ConstraintResult) -> str:
                 f"At d/R = {number(o['d_over_R'], 3)} the drum needs H = {shown('H', H, digits=4)} kN of tractive "
                 f"thrust (H/F_t = {number(o['H_over_F_t'], 4)} times F_t = {shown('F_t', o['F_t'], digits=4)} kN), "
                 f"but the tracks give only D_p = C_T (W − B_T − V) = {number(C_T, 3)} × "
-                f"({shown('W', W, digits=4)} − {shown('B_T', B_T, digits=4)} {sign} {shown('V', abs(V), digits=4)}) kN "
+                f"({shown('W', W, digits=4)} − {shown('B_T', B_T, digits=4)} {sign} "
+                f"{shown('V', abs(V), digits=4)}) kN "
                 f"= {shown('D_p', o['D_p'], digits=4)} kN: the machine cannot feed its drum at this operating point. "
                 f"It would need C_T ≥ {number(H / (W - B_T - V), 3)}, or a gross weight W ≥ W_min = "
                 f"{shown('W_min', o['W_min'], digits=4)} kN (eq 43; it has {shown('W', W, digits=4)} kN), or a net "
@@ -68,7 +69,7 @@ def failure_text(label: str, r: SizingResult, c: ConstraintResult) -> str:
         if o.get("A_theta", 0.0) == 0.0 and o.get("A_R", 0.0) == 0.0 and o["F_t"] > 0:
             U_max = o["U"] * o["F_t_max"] / o["F_t"]
             text += (f", that is a traverse speed U ≤ {shown('U', U_max, digits=4)} {unit_of('U')} "
-                     f"(forces are proportional to U) instead of {shown('U', o['U'], digits=4)}")
+                     f"(forces are proportional to U) instead of {shown('U', o['U'], digits=4)} {unit_of('U')}")
         return text + "."
     relation = ">" if c.sense == "<=" else "<"
     return (f"{label} fails {c.name} by {by} ({percent(abs(c.rel_margin))} of the limit): {q} = "
@@ -92,9 +93,16 @@ def _key_numbers(r: SizingResult) -> str:
     items = []
     for k in KEY_NUMBERS:
         if k in r.outputs:
-            unit = unit_of(k)
-            items.append(f"{k} = {shown_with_second(k, r.outputs[k])}{(' ' + unit) if unit else ''}")
+            items.append(f"{k} = {_with_unit(k, r.outputs[k])}")
     return "; ".join(items) + "."
+
+
+def _with_unit(name: str, value: float) -> str:
+    """'274.16 kW (372.8 PS)': the value, its unit, and the second unit where customary."""
+    text = f"{shown(name, value)} {unit_of(name)}".strip()
+    if name in SECOND_UNITS:
+        text += f" ({shown(name, value, SECOND_UNITS[name], 4)} {pretty_unit(SECOND_UNITS[name])})"
+    return text
 
 
 def summary(designs, study=None) -> list[Paragraph]:
@@ -106,11 +114,14 @@ def summary(designs, study=None) -> list[Paragraph]:
         out.append(Paragraph(f"Key numbers: {_key_numbers(r)}"))
     active = [c for c in r.by_sensitivity() if c.active]
     if active and r.objective_values:
-        out.append(Paragraph("Binding constraints, most sensitive first: " + ", ".join(
-            f"{c.name} ({'elasticity ' + format(c.elasticity, '+.3g') if math.isfinite(c.elasticity) else 'at its limit'})"
-            for c in active) + "."))
+        def why(c):
+            return f"elasticity {c.elasticity:+.3g}" if math.isfinite(c.elasticity) else "at its limit"
+        out.append(Paragraph("Binding constraints, most sensitive first: "
+                             + ", ".join(f"{c.name} ({why(c)})" for c in active) + "."))
     for c in _failed(r):
         out.append(Paragraph(failure_text(label, r, c), "fail"))
+    if not r.success and not r.outputs:
+        out.append(Paragraph(f"No design: the solve ended '{r.status}' (see the solver statistics).", "fail"))
     if r.diagnosis:
         out.append(Paragraph("No design meets the requirement. Least relaxation that would: "
                              + "; ".join(d.hint for d in r.diagnosis), "fail"))
@@ -174,7 +185,8 @@ def _value_table(names, designs, caption, extra=None, show_second=False) -> Tabl
     for k in names:
         q = quantity(k)
         value = shown_with_second if show_second else shown
-        rows.append((k, q.label, unit_of(k), *(value(k, r.outputs[k]) if k in r.outputs else "–" for _, r in designs)))
+        rows.append((k, q.label, unit_of(k),
+                     *(value(k, r.outputs[k]) if k in r.outputs else "–" for _, r in designs)))
     if extra:
         rows += extra
     return Table(headers, rows, caption, numeric=tuple(range(3, 3 + len(designs))))
@@ -213,7 +225,8 @@ def design_table(designs, study) -> Table:
         if at:
             highlight.append(i)
         rows.append((*row, shown(k, var.lower), shown(k, var.upper), at))
-    table.headers = (*table.headers, "lower bound", "upper bound", f"{designs[0][0]} at bound")
+    table.headers = (*table.headers, "lower bound", "upper bound", "at bound" if len(designs) == 1
+                     else f"{designs[0][0]} at bound")
     table.rows, table.highlight = rows, tuple(highlight)
     table.numeric = (*table.numeric, len(table.headers) - 3, len(table.headers) - 2)
     return table
@@ -247,48 +260,61 @@ def _multiplier(r: SizingResult, c: ConstraintResult) -> str:
     return f"{number(c.multiplier * factor, 3)} {unit_of(obj)}/{unit}"
 
 
+def _status(c: ConstraintResult, failed: set[str]) -> str:
+    return "FAILS" if c.name in failed else "active" if c.active else "ok"
+
+
 def constraint_table(designs) -> Table:
+    """Every constraint: value, limit, margin, and the sensitivities of an optimum; with two
+    designs, side by side, each with its verdict. Failed rows in red, active ones emphasised."""
     (label, r), others = designs[0], designs[1:]
     ordered = r.by_sensitivity() if r.objective_values else sorted(r.constraints, key=lambda c: c.rel_margin)
     solved = bool(r.objective_values)
+    failed = {c.name for c in _failed(r)}
+    rows, highlight, failing = [], [], []
     if not others:
-        headers = ("constraint", "meaning", "value", "", "limit", "unit", "margin", "margin %", "active")
+        headers = ("constraint", "meaning", "value", "", "limit", "unit", "margin", "margin %", "status")
         if solved:
             headers += ("elasticity", "multiplier")
-        rows, highlight = [], []
-        for i, c in enumerate(ordered):
+        for c in ordered:
             row = (c.name, c.meaning, shown(c.quantity, c.value), c.sense, shown(c.quantity, c.limit),
-                   unit_of(c.quantity), shown(c.quantity, c.margin), percent(c.rel_margin), "*" if c.active else "")
-            if solved:
-                row += (_fmt_elasticity(c.elasticity), _multiplier(r, c))
-            if c in _failed(r):
-                highlight.append(i)
-            rows.append(row)
-        caption = ("Constraints, most sensitive first (* active; elasticity = d ln objective / d ln limit; "
-                   "multiplier = d objective / d limit)" if solved else "Constraints, tightest first")
-        return Table(headers, rows, caption, numeric=(2, 4, 6, 7, 9), highlight=tuple(highlight))
-    other_label, o = others[0]
-    headers = ("constraint", "unit", "", f"{label}: value", "limit", "margin %", "elasticity",
-               f"{other_label}: value", "limit", "margin %", "verdict")
-    rows, highlight = [], []
-    failed_o = {c.name for c in _failed(o)}
+                   unit_of(c.quantity), shown(c.quantity, c.margin), percent(c.rel_margin), _status(c, failed))
+            rows.append(row + ((_fmt_elasticity(c.elasticity), _multiplier(r, c)) if solved else ()))
+        caption = ("Constraints, most sensitive first (elasticity = d ln objective / d ln limit; multiplier = "
+                   "d objective / d limit)" if solved else "Constraints, tightest first")
+        numeric = (2, 4, 6, 7, 9)
+    else:
+        other_label, o = others[0]
+        failed_o = {c.name for c in _failed(o)}
+        headers = ("constraint", "unit", "", f"{label}: value", "limit", "margin %", "status", "elasticity",
+                   f"{other_label}: value", "limit", "margin %", "status")
+        for c in ordered:
+            try:
+                d = o.constraint(c.name)
+                theirs = (shown(d.quantity, d.value), shown(d.quantity, d.limit), percent(d.rel_margin),
+                          _status(d, failed_o))
+            except KeyError:
+                theirs = ("–", "–", "–", "")
+            rows.append((c.name, unit_of(c.quantity), c.sense, shown(c.quantity, c.value),
+                         shown(c.quantity, c.limit), percent(c.rel_margin), _status(c, failed),
+                         _fmt_elasticity(c.elasticity), *theirs))
+        failed |= failed_o
+        caption = (f"Constraints side by side ({label}'s most sensitive first; elasticity = d ln objective / "
+                   "d ln limit)")
+        numeric = (3, 4, 5, 7, 8, 9, 10)
     for i, c in enumerate(ordered):
-        try:
-            d = o.constraint(c.name)
-            theirs = (shown(d.quantity, d.value), shown(d.quantity, d.limit), percent(d.rel_margin),
-                      "FAILS" if d.name in failed_o else "ok")
-        except KeyError:
-            theirs = ("–", "–", "–", "")
-        rows.append((c.name, unit_of(c.quantity), c.sense, shown(c.quantity, c.value), shown(c.quantity, c.limit),
-                     percent(c.rel_margin), _fmt_elasticity(c.elasticity), *theirs))
-        if c.name in failed_o or c in _failed(r):
+        if c.name in failed:
+            failing.append(i)
+        elif c.active:
             highlight.append(i)
-    return Table(headers, rows, f"Constraints side by side ({label}'s most sensitive first)",
-                 numeric=(3, 4, 5, 6, 7, 8, 9), highlight=tuple(highlight))
+    return Table(headers, rows, caption, numeric=numeric, highlight=tuple(highlight), failing=tuple(failing))
 
 
 def _fmt_elasticity(e: float) -> str:
-    return "" if e is None or not math.isfinite(e) else f"{e:+.3g}"
+    """Signed, 3 figures; below 1e-6 (solver noise on an inactive constraint) shown as 0."""
+    if e is None or not math.isfinite(e):
+        return ""
+    return "0" if abs(e) < 1e-6 else f"{e:+.3g}"
 
 
 def sensitivity_table(r: SizingResult) -> Table | None:
@@ -325,7 +351,8 @@ def figures(designs, front=None, prefix: str = "") -> list[Figure]:
         Figure(f"{prefix}axle-forces", "H/F_t and V/F_t against d/R (eqs 31-34), operating point marked.",
                lambda into=None: plots.axle_force_figure(plotted, into=into)),
         Figure(f"{prefix}force-per-angle", "Force per unit angle around the drum, f'_θ and f'_R = (m n/2π) f(θ), "
-               "θ in [0, θ_m]; the area under f'_θ is F_t.", lambda into=None: plots.force_per_angle_figure(plotted, into=into)),
+               "θ in [0, θ_m]; the area under f'_θ is F_t.",
+               lambda into=None: plots.force_per_angle_figure(plotted, into=into)),
         Figure(f"{prefix}torque", "Drum torque over one cutter pitch from the discrete cutters, against its mean "
                "(eq 22), the peak bound of the drive_torque constraint and the rated T_act.",
                lambda into=None: plots.cutter_torque_figure(plotted, into=into),

@@ -98,7 +98,8 @@ class Table:
     rows: list[tuple[str, ...]]
     caption: str = ""
     numeric: tuple[int, ...] = ()  # columns aligned right
-    highlight: tuple[int, ...] = ()  # rows shown emphasised (failing, at a bound, the knee)
+    highlight: tuple[int, ...] = ()  # rows shown emphasised (at a bound, the knee)
+    failing: tuple[int, ...] = ()  # rows of a failed constraint (shown in red)
 
     def text_rows(self) -> list[tuple[str, ...]]:
         return [tuple(str(c) for c in r) for r in self.rows]
@@ -193,7 +194,7 @@ class Report:
     """A report: title, provenance, sections, and the data files that go with it.
 
     `data` maps a file-name suffix to its content: ``"json"`` to a JSON-ready dict, any other
-    key (``"constraints"``, ``"front"``) to a table written as CSV (a list of dicts).
+    key (``"constraints"``, ``"points"``) to a table written as CSV (a list of dicts).
     """
 
     kind: str  # "design" or "pareto"
@@ -221,6 +222,7 @@ class Report:
         return report_fragment(self)
 
     def write(self, out_dir, formats=None) -> list:
-        from .files import DEFAULT_FORMATS, write_files
+        """Write the report's files (default: every format, data included); the paths written."""
+        from .files import FORMATS, write_files
 
-        return write_files(self, out_dir, formats or DEFAULT_FORMATS)
+        return write_files(self, out_dir, formats or FORMATS)

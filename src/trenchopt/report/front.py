@@ -50,7 +50,8 @@ def hypervolume_block(front) -> list:
         ideal, nadir = norm["ideal"][o], norm["nadir"][o]
         # in the objective's own sense ('-vdot' is minimised as -vdot; show vdot itself)
         sign = -1.0 if o.startswith("-") else 1.0
-        rows.append((o, unit_of(base), shown(base, sign * ideal), shown(base, sign * nadir),
+        name = f"{base} (maximised)" if o.startswith("-") else base
+        rows.append((name, unit_of(base), shown(base, sign * ideal), shown(base, sign * nadir),
                      number(s["hypervolume_reference"][k], 4),
                      shown(base, sign * (ideal + s["hypervolume_reference"][k] * (nadir - ideal)))))
     blocks.append(Paragraph(
@@ -60,7 +61,7 @@ def hypervolume_block(front) -> list:
         f"({', '.join(number(v, 3) for v in s['hypervolume_reference'])}). The largest possible value is "
         f"{number(math.prod(s['hypervolume_reference']), 4)} (a single point at the ideal). The value compares "
         f"fronts only under the same normalisation."))
-    blocks.append(Table(("objective", "unit", "ideal", "nadir", "reference (normalised)", "reference (unit)"), rows,
+    blocks.append(Table(("objective", "unit", "ideal", "nadir", "reference (normalised)", "reference (in unit)"), rows,
                         "Hypervolume normalisation and reference point", numeric=(2, 3, 4, 5)))
     return blocks
 
@@ -71,7 +72,7 @@ def points_table(front, frame) -> Table:
     headers = ("point", "kind", "status", "Pareto", "knee",
                *(objective_label(o) for o in objectives), *(f"{c} [{unit_of(c)}]" if unit_of(c) else c for c in cols),
                "binding")
-    rows, highlight = [], []
+    rows, highlight, failing = [], [], []
     for i, r in enumerate(front.results):
         row_f = frame.loc[i]
         if r.success:
@@ -84,12 +85,14 @@ def points_table(front, frame) -> Table:
                      "knee" if bool(row_f["knee"]) else "", *values, binding))
         if bool(row_f["knee"]):
             highlight.append(i)
+        if not r.success:
+            failing.append(i)
     numeric = tuple(range(5, 5 + len(objectives) + len(cols)))
     return Table(headers, rows, "Front points (anchors first, then the epsilon sweep)", numeric=numeric,
-                 highlight=tuple(highlight))
+                 highlight=tuple(highlight), failing=tuple(failing))
 
 
-def pareto_report(front, *, compare=None, title: str | None = None, date=None, stem: str = "front") -> Report:
+def pareto_report(front, *, compare=None, title: str | None = None, date=None, stem: str = "pareto") -> Report:
     """The Pareto report of `front`; `compare=(label, result)` is put beside the knee design."""
     frame = front.to_frame()
     binding = [b if isinstance(b, str) else "" for b in (frame["binding"] if "binding" in frame else [""] * len(frame))]
@@ -114,7 +117,7 @@ def pareto_report(front, *, compare=None, title: str | None = None, date=None, s
         Section("Hypervolume", hypervolume_block(front)),
         Section("Front points", [points_table(front, frame)]),
     ]
-    data = {"front": _frame_rows(frame)}
+    data = {"points": _frame_rows(frame)}
     knee = front.knee_result
     designs_json = []
     if knee is not None:

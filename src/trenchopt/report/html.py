@@ -28,6 +28,7 @@ CSS = """
 .trenchopt-report th { background: #f0f3f6; border-bottom: 1px solid #afb8c1; }
 .trenchopt-report td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 .trenchopt-report tr.hl td { background: #fff4d6; font-weight: 600; }
+.trenchopt-report tr.fail td { background: #fde2dd; color: #8e1f14; font-weight: 600; }
 .trenchopt-report table.provenance td:first-child { color: #57606a; }
 .trenchopt-report table.provenance td { border: none; padding: 1px 10px 1px 0; }
 .trenchopt-report figure { margin: 12px 0 18px; }
@@ -51,7 +52,7 @@ def _table(t: Table) -> str:
         parts.append(f"<caption>{escape(t.caption)}</caption>")
     parts.append("<thead><tr>" + "".join(f"<th>{escape(h)}</th>" for h in t.headers) + "</tr></thead><tbody>")
     for i, row in enumerate(t.text_rows()):
-        cls = ' class="hl"' if i in t.highlight else ""
+        cls = ' class="fail"' if i in t.failing else ' class="hl"' if i in t.highlight else ""
         cells = "".join(f'<td class="num">{escape(c)}</td>' if j in t.numeric else f"<td>{escape(c)}</td>"
                         for j, c in enumerate(row))
         parts.append(f"<tr{cls}>{cells}</tr>")

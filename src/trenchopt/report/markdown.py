@@ -29,7 +29,8 @@ def _table(t: Table) -> str:
     lines.append("| " + " | ".join(_cell(h) or " " for h in t.headers) + " |")
     lines.append("|" + "|".join("---:" if j in t.numeric else "---" for j in range(len(t.headers))) + "|")
     for i, row in enumerate(t.text_rows()):
-        cells = [(f"**{_cell(c)}**" if i in t.highlight and c else _cell(c)) for c in row]
+        strong = i in t.highlight or i in t.failing
+        cells = [(f"**{_cell(c)}**" if strong and c else _cell(c)) for c in row]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -58,7 +59,8 @@ def render_markdown(report: Report, files: Mapping[str, str] | None = None) -> s
                 out += [_table(block), ""]
             elif isinstance(block, Figure):
                 number += 1
-                out += [f"![Figure {number}]({files[block.name]})", "", f"*Figure {number}. {_text(block.caption)}*", ""]
+                out += [f"![Figure {number}]({files[block.name]})", "",
+                        f"*Figure {number}. {_text(block.caption)}*", ""]
             else:
                 out += [_paragraph(block), ""]
     out += ["---", "", f"*{_text(report.provenance.line())}*", ""]

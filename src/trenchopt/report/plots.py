@@ -17,7 +17,7 @@ from ..physics.discrete import simulate_cutters
 from ..physics.forces import axle_force_ratios
 from ..sizing.result import SizingResult
 from ..units import to_display
-from .document import objective_base, objective_label, pretty_unit, shown
+from .document import objective_base, objective_label, shown
 
 Designs = Sequence[tuple[str, SizingResult]]
 
@@ -67,14 +67,14 @@ def axle_force_figure(designs: Designs, into=None):
     x = np.linspace(1e-4, 2.0, 600)
     for j, K in enumerate(dict.fromkeys(r.outputs["K"] for _, r in designs)):
         h, v = axle_force_ratios(x, K)
-        ax.plot(x, h, color="#1f5aa6", lw=1.6, ls=("-", "--")[j % 2], label=f"H/F$_t$ (K = {K:g})")
-        ax.plot(x, v, color="#d4820f", lw=1.6, ls=("-", "--")[j % 2], label=f"V/F$_t$ (K = {K:g})")
+        ax.plot(x, h, color="#1f5aa6", lw=1.6, ls=("-", "--")[j % 2], label=f"H/F_t (K = {K:g})")
+        ax.plot(x, v, color="#d4820f", lw=1.6, ls=("-", "--")[j % 2], label=f"V/F_t (K = {K:g})")
     for i, (label, r) in enumerate(designs):
         xo, ho, vo = r.outputs["d_over_R"], r.outputs["H_over_F_t"], r.outputs["V_over_F_t"]
         colour, marker = DESIGN_COLOURS[i % 3], DESIGN_MARKERS[i % 3]
         ax.plot([xo, xo], [vo, ho], color=colour, lw=0.8, ls=":")
         ax.plot([xo, xo], [ho, vo], ls="none", marker=marker, ms=7, mfc="white", mec=colour, mew=1.8,
-                label=f"{label}: d/R = {xo:.3g}, H/F$_t$ = {ho:.3g}, V/F$_t$ = {vo:.3g}")
+                label=f"{label}: d/R = {xo:.3g}, H/F_t = {ho:.3g}, V/F_t = {vo:.3g}")
     ax.axhline(0.0, color="0.3", lw=0.7)
     ax.set_xlim(0.0, 2.0)
     ax.set_xlabel("depth ratio d/R")
@@ -98,13 +98,11 @@ def force_per_angle_figure(designs: Designs, into=None):
         colour = DESIGN_COLOURS[i % 3]
         deg = np.degrees(theta)
         ax.plot(deg, _kN(f_theta), color=colour, lw=1.8,
-                label=f"{label}: f'$_\\theta$ (integral F$_t$ = {_kN(o['F_t']):.4g} kN)")
-        ax.plot(deg, _kN(f_R), color=colour, lw=1.4, ls="--", label=f"{label}: f'$_R$")
+                label=f"{label}: f'_θ, area F_t = {_kN(o['F_t']):.4g} kN")
+        ax.plot(deg, _kN(f_R), color=colour, lw=1.4, ls="--",
+                label=f"{label}: f'_R; exit θ_m = {math.degrees(o['theta_m']):.1f}° (dotted)")
         ax.fill_between(deg, 0.0, _kN(f_theta), color=colour, alpha=0.08)
         ax.axvline(math.degrees(o["theta_m"]), color=colour, lw=0.8, ls=":")
-        ax.annotate(f"θ$_m$ = {math.degrees(o['theta_m']):.1f}°", (math.degrees(o["theta_m"]), 0.0),
-                    xytext=(-4, 4), textcoords="offset points", ha="right", va="bottom", color=colour,
-                    fontsize=8)
     ax.set_xlim(left=0.0)
     ax.set_ylim(bottom=0.0)
     ax.set_xlabel("angle from entry θ [deg]")
@@ -129,27 +127,29 @@ def cutter_torque_figure(designs: Designs, into=None):
         o = r.outputs
         hist = cutter_history(r)
         deg = np.degrees(hist.phase)
+        peak, mean, low = hist.peak("T"), hist.mean("T"), float(hist.T.min())
         ax.plot(deg, _kN(hist.T), color=DESIGN_COLOURS[i % 3], lw=1.8, label="discrete cutters T(ψ)")
-        ax.axhline(_kN(o["T"]), color="0.25", lw=1.2, ls="--", label=f"mean T (eq 22) = {_kN(o['T']):.4g} kN·m")
-        ax.axhline(_kN(o["T_peak_bound"]), color="#7d3c98", lw=1.0, ls=":",
-                   label=f"bound T + R f$_{{\\theta,max}}$ = {_kN(o['T_peak_bound']):.4g} kN·m")
+        ax.axhline(_kN(o["T"]), color="0.25", lw=1.2, ls="--", label="mean torque T (eq 22)")
+        ax.axhline(_kN(o["T_peak_bound"]), color="#7d3c98", lw=1.0, ls=":", label="bound T + R f_θ,max")
         if "T_act" in o:
-            ax.axhline(_kN(o["T_act"]), color="#c0392b", lw=1.6, label=f"rated T$_{{act}}$ = {_kN(o['T_act']):.4g} kN·m")
-        peak, mean = hist.peak("T"), hist.mean("T")
-        ax.set_title(f"{label}: m = {int(o['m'])}, n = {int(o['n'])}; peak {_kN(peak):.4g} kN·m, "
-                     f"peak/mean {peak / mean:.3f}" if mean > 0 else label)
+            ax.axhline(_kN(o["T_act"]), color="#c0392b", lw=1.6, label="rated T_act")
+        rated = f", T_act {_kN(o['T_act']):.4g}" if "T_act" in o else ""
+        ax.set_title(f"{label}: m = {int(o['m'])}, n = {int(o['n'])}, peak/mean {peak / mean:.3f}\n"
+                     f"peak {_kN(peak):.4g}, mean {_kN(mean):.4g}{rated} kN·m", fontsize=9)
         ax.set_xlim(deg[0] - 0.5 * (deg[1] - deg[0]), deg[-1] + 0.5 * (deg[1] - deg[0]))
         top = max(_kN(peak), _kN(o.get("T_act", 0.0)), _kN(o["T_peak_bound"]))
-        ax.set_ylim(0.0, 1.18 * top)
-        ax.set_xlabel("drum rotation within one pitch 360°/(m n) [deg]")
+        bottom = min(_kN(low), _kN(o["T"]))
+        ax.set_ylim(max(0.0, bottom - 0.6 * (top - bottom)), top + 0.15 * (top - bottom))
+        ax.set_xlabel("drum rotation within one pitch, 360°/(m n) [deg]" if len(designs) == 1
+                      else "rotation within one pitch [deg]")
         ax.set_ylabel("drum torque [kN·m]")
-        ax.legend(loc="lower right", frameon=True, framealpha=0.85)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=4, frameon=False)
     return fig
 
 
-POWER_PARTS = (("P_r", "cutting P$_r$", "#1f5aa6"), ("P_H", "thrust P$_H$", "#d4820f"),
-               ("losses", "friction + tool drag (P$_L$ − P$_{aux}$)", "#7f8c8d"),
-               ("P_aux", "auxiliaries P$_{aux}$", "#bdc3c7"))
+POWER_PARTS = (("P_r", "cutting P_r", "#1f5aa6"), ("P_H", "thrust P_H", "#d4820f"),
+               ("losses", "friction + tool drag (P_L − P_aux)", "#7f8c8d"),
+               ("P_aux", "auxiliaries P_aux", "#bdc3c7"))
 
 
 def power_parts(r: SizingResult) -> dict[str, float]:
@@ -173,18 +173,21 @@ def power_figure(designs: Designs, into=None):
                 ax.text(left + width / 2, row, f"{width:.0f}", ha="center", va="center", fontsize=8,
                         color="white" if key in ("P_r", "losses") else "black")
             left += width
-        ax.text(left, row, f"  P$_T$ = {shown('P_T', r.outputs['P_T'])} kW ({shown('P_T', r.outputs['P_T'], 'PS', 4)} PS)",
-                va="center", fontsize=8)
+        label_x = left + 0.015 * max([d.outputs["P_T"] for _, d in designs] + [d.outputs.get("P_max", 0.0)
+                                                                             for _, d in designs]) / 1e3
+        total = f"P_T = {shown('P_T', r.outputs['P_T'])} kW ({shown('P_T', r.outputs['P_T'], 'PS', 4)} PS)"
+        ax.text(label_x, row, total,
+                va="center", fontsize=8, bbox=dict(facecolor="white", edgecolor="none", pad=1.0))
     limits = {r.outputs["P_max"] for _, r in designs if "P_max" in r.outputs}
     for P_max in limits:
-        ax.axvline(P_max / 1e3, color="#c0392b", lw=1.4, ls="--", label=f"installed P$_{{max}}$ = {P_max / 1e3:.4g} kW")
+        ax.axvline(P_max / 1e3, color="#c0392b", lw=1.4, ls="--", label=f"installed P_max = {P_max / 1e3:.4g} kW")
     ax.set_yticks(range(len(labels)), labels)
     ax.grid(axis="y", visible=False)
     right = max([r.outputs["P_T"] for _, r in designs] + list(limits)) / 1e3
     ax.set_xlim(0.0, 1.35 * right)
     ax.set_xlabel("power [kW]")
-    ax.set_title("Power breakdown (P$_A$, accelerating the cuttings, is reported but not in P$_T$)")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.35 - 0.05 * len(designs)), ncol=3, frameon=False)
+    ax.set_title("Power breakdown (P_A, accelerating the cuttings, is reported but not in P_T)")
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=3, frameon=False)
     return fig
 
 
@@ -241,9 +244,11 @@ def front_figure(front, binding: Sequence[str] | None = None,
                 continue
             hx, hy = _objective_shown(r, xa), _objective_shown(r, yb)
             colour = DESIGN_COLOURS[j % 3]
+            if not r.success:
+                label = f"{label} ({r.status})"
             ax.scatter([hx], [hy], marker=DESIGN_MARKERS[j % 3], s=110, facecolors="none", edgecolors=colour,
                        linewidths=2.0, label=label, zorder=5)
-            ax.annotate(label, (hx, hy), xytext=(8, -10 - 12 * j), textcoords="offset points", fontsize=8,
+            ax.annotate(label, (hx, hy), xytext=(9, 5 + 11 * j), textcoords="offset points", fontsize=8,
                         color=colour)
         ax.set_xlabel(objective_label(xa))
         ax.set_ylabel(objective_label(yb))

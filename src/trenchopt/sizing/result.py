@@ -86,6 +86,12 @@ class SizingResult:
 
         return pd.DataFrame([asdict(c) for c in self.constraints]).set_index("name")
 
+    def _repr_html_(self) -> str:
+        """Jupyter: the design-review report's tables and plots, inline."""
+        from ..report.html import result_html
+
+        return result_html(self)
+
     def constraint(self, name: str) -> ConstraintResult:
         for c in self.constraints:
             if c.name == name:
