@@ -185,3 +185,12 @@ def test_help_via_importtime_of_the_console_script():
                 for line in res.stderr.splitlines() if line.startswith("import time:")}
     assert imported, res.stderr[:500]
     assert not imported & set(HEAVY), imported & set(HEAVY)
+
+
+@pytest.mark.parametrize("text, rev_per_s", [("1 rev/s", 1.0), ("60 rpm", 1.0), ("1 Hz", 1.0), ("2 1/s", 2.0),
+                                             ("6.283185307179586 rad/s", 1.0), ("360 deg/s", 1.0)])
+def test_rotational_frequency_units(text, rev_per_s):
+    """f is in rev/s: an angle per time converts as such, a plain 1/time (Hz) reads as rev/s."""
+    from trenchopt.units import parse_value
+
+    assert parse_value("f", text) == pytest.approx(rev_per_s, rel=1e-12)

@@ -160,7 +160,7 @@ def test_design_report_says_why_the_table1_machine_fails(design_files, table1):
     assert math.isclose(-c.margin, o["H"] - o["D_p"], rel_tol=1e-9)
     expect = (f"Table 1 machine fails drawbar_pull by {shown('H', -c.margin, digits=4)} kN",
               f"the drum needs H = {shown('H', o['H'], digits=4)} kN of tractive thrust",
-              f"the tracks give only D_p = C_T (W − B_T − V)", f"= {shown('D_p', o['D_p'], digits=4)} kN")
+              "the tracks give only D_p = C_T (W − B_T − V)", f"= {shown('D_p', o['D_p'], digits=4)} kN")
     md, html = _text(out / "design.md"), _text(out / "design.html")
     for e in expect:
         assert e in md and e in html, e

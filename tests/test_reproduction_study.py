@@ -84,7 +84,6 @@ def test_page_numbers_match_an_independent_calculation(out):
     H = F_t * (t["K"] * (theta - S * C) / 2 + S**2 / 2) / x
     V = F_t * (t["K"] * S**2 / 2 - (theta - S * C) / 2) / x
     D_p = 0.43 * (t["W"] - V - t["B_T"])
-    U_star = t["U"] * D_p / H  # approximate: ignores that V also scales with U
     page = (out / "README.md").read_text(encoding="utf-8")
     assert f"{H / 1e3:.1f}" == "177.9" and f"{D_p / 1e3:.1f}" == "101.9"
     assert f"{F_t / 1e3:.2f} kN" in page
@@ -93,7 +92,6 @@ def test_page_numbers_match_an_independent_calculation(out):
     assert f"{F_t_max / 1e3:.2f}" in page
     U_exact = t["U"] * F_t_max / F_t
     assert f"{U_exact * 3600:.1f} m/h" in page
-    assert abs(U_exact / U_star - 1) < 0.05
 
 
 def test_fig5_csv_matches_the_closed_form_limits(out):

@@ -74,3 +74,29 @@ def test_study_built_in_python_equals_the_file():
     in_python = Study.from_dict(copy.deepcopy(reference_data()))
     assert in_python.parameters == from_file.parameters and in_python.variables == from_file.variables
     assert in_python.limits == from_file.limits and in_python.constraints == from_file.constraints
+
+
+WRONG_TYPES = {
+    "constraint not a table": (lambda d: d["constraints"].update(power=5), "constraints.power"),
+    "parameters not a table": (lambda d: d.update(parameters=5), "parameters"),
+    "study not a table": (lambda d: d.update(study="x"), "study"),
+    "objective not a list": (lambda d: d["study"].update(objective=5), "study.objective"),
+    "front not an array": (lambda d: d["pareto"].update(front=5), "pareto.front"),
+    "front limits not a table": (lambda d: d["pareto"]["front"][0].update(limits=5), "pareto.front[0].limits"),
+    "compare design not a table": (lambda d: d["compare"].update(design=5), "compare.design"),
+    "enabled not a bool": (lambda d: d["constraints"].update(power={"enabled": "no", "P_max": "1 kW"}),
+                           "constraints.power.enabled"),
+    "variable a list": (lambda d: d["variables"].update(R=[0.2, 0.4]), "variables.R"),
+    "inverted limit pair": (lambda d: d["constraints"].update(spacing_ratio={"s_min_ratio": 9, "s_max_ratio": 8}),
+                            "spacing_ratio"),
+    "fixed depth beyond the drum": (lambda d: d["variables"].update(R="0.1 m"), "d="),
+    "floating ballast": (lambda d: d["parameters"].update(rho_ballast=1000), "rho_ballast"),
+}
+
+
+@pytest.mark.parametrize("case", WRONG_TYPES)
+def test_wrong_types_and_inconsistent_values_are_one_line_errors(case):
+    edit, key = WRONG_TYPES[case]
+    with pytest.raises(InputError) as err:
+        Study.from_dict(_with(edit))
+    assert key in str(err.value) and "\n" not in str(err.value)

@@ -55,6 +55,18 @@ def analyze(pairs, preset, as_json):
     click.echo(format_table(display_rows(outputs), headers=("name", "value", "unit", "quantity")))
 
 
+def _output_dir(out: str):
+    """The output directory, made now: a path that cannot hold files fails before any solving."""
+    from pathlib import Path
+
+    path = Path(out)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise InputError(f"--out {out}: cannot create the output directory ({err.strerror})") from None
+    return path
+
+
 def _load_study(path: str):
     from .study import Study
 
@@ -83,19 +95,27 @@ def optimize(study, pairs, method, bound, as_json):
         s = s.fix(name, value)
     result = run(s, method=method)
     report = None
+    note = None
     if bound and result.success:
-        from .sizing.convex import bound_sweep
+        from .sizing.convex import GPCompatibilityError, bound_sweep
 
-        report = bound_sweep(s, result)
+        try:
+            report = bound_sweep(s, result)
+        except GPCompatibilityError as err:
+            note = f"GP bound not available for this study: {err}"
     if as_json:
         data = result.to_dict()
         if report is not None:
             data["gp_bound"] = report.to_dict()
+        if note:
+            data["gp_bound_note"] = note
         click.echo(json.dumps(data, indent=2))
     else:
         click.echo(str(result))
         if report is not None:
             click.echo("\n" + str(report))
+        if note:
+            click.echo("\n" + note)
     return _exit_status(result)
 
 
@@ -131,11 +151,12 @@ def _formats(text: str) -> tuple[str, ...]:
 @click.argument("study", metavar="STUDY.toml")
 @click.option("--out", "out", required=True, type=click.Path(file_okay=False), help="Output directory.")
 @click.option("--resume", is_flag=True, help="Continue an interrupted sweep from its checkpoint.")
+@click.option("--restart", is_flag=True, help="Discard an interrupted sweep's checkpoint and start over.")
 @click.option("--points", type=click.IntRange(3, 500), default=None, help="Points per front (default: the study's).")
 @_FORMATS
 @_METHOD
 @click.option("--progress/--no-progress", default=None, help="Progress bar (default: on a terminal only).")
-def pareto(study, out, resume, points, formats, method, progress):
+def pareto(study, out, resume, restart, points, formats, method, progress):
     """The study's Pareto fronts: data (CSV, JSON) and the Pareto report in every format."""
     from pathlib import Path
 
@@ -145,13 +166,15 @@ def pareto(study, out, resume, points, formats, method, progress):
     if not s.fronts:
         raise InputError(f"{study}: the study names no [[pareto.front]]")
     chosen = _formats(formats)
+    _output_dir(out)
     from .report import write_report
 
     for spec in s.fronts:
         name = front_name(spec.objectives)
         target = Path(out) / name
         front = compute_front(s.with_limits(**spec.limits), spec.objectives, points or spec.points,
-                              checkpoint=target / "checkpoint.jsonl", resume=resume, progress=progress,
+                              checkpoint=target / "checkpoint.jsonl", resume=resume, restart=restart,
+                              progress=progress,
                               method=method)
         write_report(front, target, formats=chosen)
         click.echo(f"{front}\n  -> {target}/")
@@ -171,6 +194,7 @@ def report(source, out, formats, compare, with_front):
     from .report import write_report
 
     chosen = _formats(formats)
+    _output_dir(out)
     compared = study = front = None
     if source.endswith(".json"):
         result = _load_result(source)
@@ -203,8 +227,8 @@ def _load_result(path: str):
             return SizingResult.from_dict(json.load(fh))
     except OSError as err:
         raise InputError(f"{path}: cannot read ({err.strerror})") from None
-    except (ValueError, KeyError, TypeError) as err:
-        raise InputError(f"{path}: not a trenchopt result JSON ({err})") from None
+    except (ValueError, KeyError, TypeError, AttributeError) as err:
+        raise InputError(f"{path}: not a trenchopt result JSON ({type(err).__name__}: {err})") from None
 
 
 def _exit_status(result) -> int:
@@ -221,6 +245,9 @@ def main(argv=None) -> int:
     except click.exceptions.Abort:
         click.echo("trenchopt: interrupted", err=True)
         return 130
+    except OSError as err:  # an output that cannot be written: the user's path, one line
+        click.echo(f"trenchopt: error: {err.filename or ''}: {err.strerror or err}", err=True)
+        return 2
     except click.ClickException as err:
         err.show()
         return err.exit_code

@@ -118,6 +118,8 @@ def _checked(values: Mapping[str, Any]) -> tuple[dict[str, float], str, str]:
     law = values.get("law") or cutting_law(p)
     if law not in cutting_laws.LAWS:
         raise InputError(f"law={law!r}: unknown cutting law (valid: {', '.join(cutting_laws.LAWS)})")
+    if "k_R" in p and "k_theta" in p and "K" in p:
+        raise InputError("k_R: give two of k_theta, k_R and K (K = k_R/k_theta), not all three")
     if law == "given" and "k_R" in p:  # k_R with K, or k_R with k_theta
         if "k_theta" in p and "K" not in p:
             p["K"] = p["k_R"] / p["k_theta"]
@@ -142,6 +144,9 @@ def _checked(values: Mapping[str, Any]) -> tuple[dict[str, float], str, str]:
     if p["d"] > 2.0 * p["R"]:
         raise InputError(f"d={p['d']:g}: out of range, valid is 0 < d <= 2R = {2 * p['R']:g} [m]")
     if mode == "mass_model":
+        if p["rho_ballast"] <= p["rho_water"]:
+            raise InputError(f"rho_ballast={p['rho_ballast']:g}: out of range, valid is rho_ballast > "
+                             f"rho_water = {p['rho_water']:g} [kg/m^3] (ballast that floats is no ballast)")
         M_r = traction.drum_mass(p["rho_r_eq"], p["R"], p["B"])
         if p["mass"] < p["M_v0"] + M_r:
             raise InputError(f"mass={p['mass']:g}: out of range, valid is mass >= M_v0 + M_r = "

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InfeasibleError, InputError, SolverError
 from .indicators import DEFAULT_REFERENCE, Normalisation, hypervolume, knee, non_dominated
 from .sizing.problem import SizingProblem
 from .sizing.result import SizingResult
@@ -168,9 +168,13 @@ def _grid(anchors: list[SizingResult], objectives: Sequence[str], points: int) -
 
 
 def compute_front(study: Study, objectives: Sequence[str], points: int | None = None, *,
-                  checkpoint: str | os.PathLike | None = None, resume: bool = False,
+                  checkpoint: str | os.PathLike | None = None, resume: bool = False, restart: bool = False,
                   progress: bool | None = None, method: str = "branch_and_bound") -> Front:
-    """The front of `objectives` (2 or 3; '-x' maximises x) over `points` epsilon values."""
+    """The front of `objectives` (2 or 3; '-x' maximises x) over `points` epsilon values.
+
+    checkpoint: a file recording each point as it is solved; `resume` continues the sweep it
+    records, `restart` discards an unfinished one (without either, an unfinished checkpoint is
+    not overwritten: an InputError says so)."""
     objectives = tuple(objectives)
     if not 2 <= len(objectives) <= 3:
         raise InputError(f"objectives {list(objectives)}: a front needs 2 or 3")
@@ -180,7 +184,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     # the front's objectives leave free, at each point's integer choice
     ties = tuple(o for o in study.objective if o not in objectives)
     problem = SizingProblem(study, objectives + ties)
-    record = _Checkpoint(checkpoint, study, objectives, points, resume)
+    record = _Checkpoint(checkpoint, study, objectives, points, resume, restart)
     results, kinds, epss = [], [], []
     start = None
     anchor_solutions = []
@@ -196,10 +200,12 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
         results.append(r)
         kinds.append("anchor")
         epss.append({})
-    if not results[0].success or not all(r.success for r in results):
-        failed = [objectives[k] for k, r in enumerate(results) if not r.success]
-        raise InputError(f"front {list(objectives)}: the anchor optimum of {failed[0]} is "
-                         f"{results[objectives.index(failed[0])].status}; the study has no front")
+    failed = [k for k, r in enumerate(results) if not r.success]
+    if failed:
+        r = results[failed[0]]
+        error = InfeasibleError if r.status == "infeasible" else SolverError
+        raise error(f"front {list(objectives)}: the anchor optimum of {objectives[failed[0]]} is {r.status} "
+                    f"({'; '.join(r.notes)}); the study has no front")
     grid = _grid(results, objectives, points)
     incumbent = None
     bar = _progress(len(grid), progress, " vs ".join(objectives))
@@ -219,6 +225,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
         epss.append(eps)
         bar.update(1)
     bar.close()
+    record.complete()
     return Front(study, objectives, results, kinds, epss, wall_time=time.perf_counter() - t0,
                  resumed=record.resumed)
 
@@ -239,27 +246,31 @@ class _Checkpoint:
     line is ignored on resume.
     """
 
-    def __init__(self, path, study: Study, objectives, points: int, resume: bool):
+    def __init__(self, path, study: Study, objectives, points: int, resume: bool, restart: bool):
         self.path = Path(path) if path else None
         self.done: dict[int, SizingResult] = {}
         self.resumed = 0
         if self.path is None:
             return
         header = {"trenchopt_front": 1, "study_hash": study.hash, "objectives": list(objectives), "points": points}
-        if resume and self.path.exists():
-            lines = self.path.read_text().splitlines()
-            if not lines or _loads(lines[0]) != header:
+        lines = self.path.read_text().splitlines() if self.path.exists() else []
+        finished = bool(lines) and _loads(lines[-1]) == {"complete": True}
+        if resume and lines:
+            if _loads(lines[0]) != header:
                 raise InputError(f"--resume: {self.path} is a checkpoint of another study or front; "
                                  "remove it or run without --resume")
             for line in lines[1:]:
                 entry = _loads(line)
-                if entry is not None:
+                if entry is not None and "index" in entry:
                     self.done[entry["index"]] = SizingResult.from_dict(entry["result"])
             self.resumed = len(self.done)
             self._rewrite(header)  # drops a partial last line
-        else:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._write([header], mode="w")
+            return
+        if lines and not finished and not restart:
+            raise InputError(f"{self.path} holds an unfinished sweep: --resume to continue it, "
+                             "--restart to discard it")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._write([header], mode="w")
 
     def _rewrite(self, header):
         from .report.atomic import write_text_atomic
@@ -273,6 +284,10 @@ class _Checkpoint:
                 fh.write(json.dumps(e) + "\n")
             fh.flush()
             os.fsync(fh.fileno())
+
+    def complete(self) -> None:
+        if self.path is not None:
+            self._write([{"complete": True}])
 
     def get(self, index: int) -> SizingResult | None:
         return self.done.get(index)

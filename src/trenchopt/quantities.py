@@ -167,6 +167,11 @@ SIZING: dict[str, Quantity] = {q.name: q for q in [
 ]}
 
 
+# Quantities that reports also show in a second unit: the paper's PS, kWh/m^3 for energy per volume.
+SECOND_UNITS = {"P_r": "PS", "P_H": "PS", "P_L": "PS", "P_T": "PS", "P_A": "PS", "P_max": "PS",
+                "E_s": "kWh/m^3", "E_sT": "kWh/m^3", "E_s_max": "kWh/m^3"}
+
+
 def quantity(name: str) -> Quantity:
     """The registered quantity of that name (inputs, then sizing quantities, then outputs)."""
     for table in (INPUTS, SIZING, OUTPUTS):

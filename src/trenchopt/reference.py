@@ -12,7 +12,7 @@ TABLE1 = {
     "W_v": 264.9e3, "B_v": 59.566e3, "W_r": 6.867e3, "B_r": 7.182e3,
     "C_T": 0.6, "mu": 0.1, "rho_water": 1025.0, "g": 9.81,
     # assumptions (not in the paper): granite-like rock, a pick and its block, no auxiliaries
-    "rho_rock": 2600.0, "C_D": 1.0, "h_ct": 0.05, "w_ct": 0.02, "P_aux": 0.0,
+    "rho_rock": 2600.0, "C_D": 1.0, "h_ct": 0.05, "w_ct": 0.025, "P_aux": 0.0,
     # assumptions: the geometry of sizing.md's reference study, CG over the track centre
     "L_track": 3.0, "c_front": 0.5, "X1": 0.0,
 }

@@ -79,7 +79,7 @@ class Study:
         v = _parse_checked(name, value, f"fix {name}")
         variables = {k: w for k, w in self.variables.items() if k != name}
         return dataclasses.replace(self, parameters={**self.parameters, name: v}, variables=variables,
-                                   changes=(*self.changes, f"fix {name}={v!r}"))
+                                   changes=(*self.changes, f"fix {name}={v!r}")).validated()
 
     def free(self, name: str, lower: Any, upper: Any, start: Any = None) -> Study:
         """A copy with `name` a design variable within [lower, upper]."""
@@ -88,12 +88,14 @@ class Study:
                         f"variables.{name}")
         parameters = {k: v for k, v in self.parameters.items() if k != name}
         return dataclasses.replace(self, parameters=parameters, variables={**self.variables, name: var},
-                                   changes=(*self.changes, f"free {name} in [{var.lower!r}, {var.upper!r}]"))
+                                   changes=(*self.changes, f"free {name} in [{var.lower!r}, {var.upper!r}]")
+                                   ).validated()
 
     def with_limits(self, **limits: Any) -> Study:
         parsed = {k: _parse_checked(k, v, f"constraints.{k}") for k, v in limits.items()}
         return dataclasses.replace(self, limits={**self.limits, **parsed},
-                                   changes=(*self.changes, *(f"limit {k}={v!r}" for k, v in parsed.items())))
+                                   changes=(*self.changes, *(f"limit {k}={v!r}" for k, v in parsed.items()))
+                                   ).validated()
 
     def with_constraints(self, groups) -> Study:
         return dataclasses.replace(self, constraints=tuple(groups),
@@ -146,25 +148,27 @@ class Study:
         for key in data:
             if key not in SECTIONS:
                 raise InputError(f"{key}: unknown section (valid: {', '.join(SECTIONS)})")
-        head = dict(data.get("study", {}))
+        head = _table(data, "study", "study")
         _only(head, ("name", "law", "objective"), "study")
         law = head.get("law", "given")
         if law not in LAWS:
             raise InputError(f"study.law={law!r}: unknown cutting law (valid: {', '.join(LAWS)})")
-        objective = tuple(head.get("objective", ("mass", "T_act")))
+        objective = _names(head.get("objective", ["mass", "T_act"]), "study.objective")
         for name in objective:
             _check_objective(name, "study.objective")
 
         parameters = dict(DEFAULTS)
-        for name, value in data.get("parameters", {}).items():
+        for name, value in _table(data, "parameters", "parameters").items():
             if name not in INPUTS and name != "T_act":
                 raise InputError(f"parameters.{name}: unknown parameter (valid: model inputs of model.md)")
             parameters[name] = _parse_checked(name, value, f"parameters.{name}")
         variables: dict[str, Variable] = {}
-        for name, spec in data.get("variables", {}).items():
+        for name, spec in _table(data, "variables", "variables").items():
             key = f"variables.{name}"
             if name not in INPUTS and name != "T_act":
                 raise InputError(f"{key}: unknown variable (valid: model inputs and T_act)")
+            if not isinstance(spec, (Mapping, int, float, str)) or isinstance(spec, bool):
+                raise InputError(f"{key}={spec!r}: expected a value or a table of lower, upper (start)")
             if isinstance(spec, Mapping) and "value" not in spec:
                 variables[name] = _variable(name, spec, key)
                 parameters.pop(name, None)
@@ -175,13 +179,16 @@ class Study:
                 parameters[name] = _parse_checked(name, value, key)
 
         groups, limits = [], {}
-        for group, spec in data.get("constraints", {}).items():
+        for group, spec in _table(data, "constraints", "constraints").items():
             key = f"constraints.{group}"
             if group not in GROUPS:
                 raise InputError(f"{key}: unknown constraint (valid: {', '.join(GROUPS)})")
-            spec = {} if spec is True else ({"enabled": False} if spec is False else dict(spec))
+            spec = {} if spec is True else ({"enabled": False} if spec is False else _table({group: spec}, group, key))
             _only(spec, ("enabled", *GROUP_LIMITS[group]), key)
-            if not spec.pop("enabled", True):
+            enabled = spec.pop("enabled", True)
+            if not isinstance(enabled, bool):
+                raise InputError(f"{key}.enabled={enabled!r}: expected true or false")
+            if not enabled:
                 if group in ALWAYS_ON:
                     raise InputError(f"{key}.enabled: {group} is geometry and cannot be switched off")
                 continue
@@ -191,22 +198,25 @@ class Study:
         for group in ALWAYS_ON:
             if group not in groups:
                 groups.append(group)
-        pareto = dict(data.get("pareto", {}))
+        pareto = _table(data, "pareto", "pareto")
         _only(pareto, ("front", "points"), "pareto")
         points = _points(pareto.get("points", 25), "pareto.points")
         fronts = []
-        for k, spec in enumerate(pareto.get("front", ())):
+        front_specs = pareto.get("front", [])
+        if not isinstance(front_specs, list):
+            raise InputError("pareto.front: expected an array of tables ([[pareto.front]])")
+        for k, spec in enumerate(front_specs):
             key = f"pareto.front[{k}]"
             if not isinstance(spec, Mapping):
                 raise InputError(f"{key}: expected a table with objectives (and limits, points)")
             _only(spec, ("objectives", "limits", "points"), key)
-            objectives = tuple(spec.get("objectives", ()))
+            objectives = _names(spec.get("objectives", []), f"{key}.objectives")
             if not 2 <= len(objectives) <= 3:
                 raise InputError(f"{key}.objectives: {list(objectives)} must name 2 or 3 objectives")
             for name in objectives:
                 _check_objective(name, f"{key}.objectives")
             front_limits = {}
-            for lim, value in dict(spec.get("limits", {})).items():
+            for lim, value in _table(spec, "limits", f"{key}.limits").items():
                 if lim not in limits:
                     raise InputError(f"{key}.limits.{lim}: not a limit of an enabled constraint")
                 front_limits[lim] = _parse_checked(lim, value, f"{key}.limits.{lim}")
@@ -215,9 +225,9 @@ class Study:
 
         compare = None
         if "compare" in data:
-            spec = dict(data["compare"])
+            spec = _table(data, "compare", "compare")
             _only(spec, ("label", "design"), "compare")
-            design = dict(spec.get("design", {}))
+            design = _table(spec, "design", "compare.design")
             for name, value in design.items():
                 if name not in INPUTS and name != "T_act":
                     raise InputError(f"compare.design.{name}: unknown variable")
@@ -229,6 +239,10 @@ class Study:
                     fronts=tuple(fronts), front_points=points, compare=compare, source=source, path=path)
         study.validate()
         return study
+
+    def validated(self) -> Study:
+        self.validate()
+        return self
 
     def validate(self) -> None:
         """Every input the model needs is fixed or free; every enabled limit is given."""
@@ -245,6 +259,32 @@ class Study:
             for lim in GROUP_LIMITS[group]:
                 if lim not in self.limits:
                     raise InputError(f"constraints.{group}.{lim}: missing limit ({quantity(lim).label})")
+        lo, hi = self.limits.get("s_min_ratio"), self.limits.get("s_max_ratio")
+        if lo is not None and hi is not None and lo > hi:
+            raise InputError(f"constraints.spacing_ratio: inverted limits, s_min_ratio={lo:g} > s_max_ratio={hi:g}")
+        p = self.parameters
+        if "d" in p and "R" in p and p["d"] > 2.0 * p["R"]:
+            raise InputError(f"d={p['d']:g}: out of range, valid is 0 < d <= 2R = {2 * p['R']:g} [m] (R fixed)")
+        if "d" in p and "R" in self.variables and p["d"] > 2.0 * self.variables["R"].upper:
+            raise InputError(f"d={p['d']:g}: out of range, valid is d <= 2*R.upper = "
+                             f"{2 * self.variables['R'].upper:g} [m]")
+        if "rho_ballast" in p and "rho_water" in p and p["rho_ballast"] <= p["rho_water"]:
+            raise InputError(f"parameters.rho_ballast={p['rho_ballast']:g}: out of range, valid is rho_ballast > "
+                             f"rho_water = {p['rho_water']:g} [kg/m^3]")
+
+
+def _table(data: Mapping, key: str, where: str) -> dict:
+    """data[key] as a dict ({} if absent); anything but a table is an InputError."""
+    value = data.get(key, {})
+    if not isinstance(value, Mapping):
+        raise InputError(f"{where}={value!r}: expected a table")
+    return dict(value)
+
+
+def _names(value, where: str) -> tuple[str, ...]:
+    if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value) or not value:
+        raise InputError(f"{where}={value!r}: expected a list of names, e.g. [\"mass\", \"T_act\"]")
+    return tuple(value)
 
 
 def _points(value, where: str) -> int:

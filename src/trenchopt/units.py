@@ -2,7 +2,7 @@
 
 pint does the work; it is imported on first use only, so code that passes plain SI floats (and
 ``trenchopt --help``) never pays for it. Rotational frequency is in rev/s: "Hz" and "1/s" read
-as rev/s (engineering usage), "rpm" as rev/min.
+as rev/s (engineering usage); an angle per time converts as such ("rpm", "rev/s", "rad/s").
 """
 from __future__ import annotations
 
@@ -52,8 +52,8 @@ def parse_value(name: str, text) -> float:
 
 
 def _is_turn_based(value) -> bool:
-    names = " ".join(str(u) for u in value.unit_items() for u in u[:1])
-    return any(word in names for word in ("turn", "revolution", "rpm"))
+    """An angle per time (rpm, rev/s, rad/s, deg/s), as opposed to a plain 1/time (Hz, 1/s)."""
+    return "radian" in str(value.to_base_units().units)
 
 
 def to_display(name: str, value: float, unit: str | None = None) -> float:

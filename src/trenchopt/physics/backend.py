@@ -1,6 +1,6 @@
 """The float / numpy / CasADi shim that lets each physics function be written once.
 
-Overridden, and nothing else: ``sin cos sqrt atan2 acos exp log where fmin fmax fabs``.
+Overridden, and nothing else: ``sin cos sqrt atan2 acos where fmin fmax``.
 Each dispatches to CasADi when any argument is a CasADi type (SX, MX, DM) and to numpy
 otherwise, so a function of these evaluates on floats, numpy arrays (vectorised) and symbols.
 Physics code must not branch with a Python ``if`` on a value: use :func:`where`.
@@ -34,9 +34,6 @@ sin = _unary(np.sin, ca.sin)
 cos = _unary(np.cos, ca.cos)
 sqrt = _unary(np.sqrt, ca.sqrt)
 acos = _unary(np.arccos, ca.acos)
-exp = _unary(np.exp, ca.exp)
-log = _unary(np.log, ca.log)
-fabs = _unary(np.abs, ca.fabs)
 
 
 def atan2(y, x):

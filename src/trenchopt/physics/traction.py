@@ -11,11 +11,6 @@ def weight(mass, g):
     return mass * g
 
 
-def buoyancy(rho_water, g, volume):
-    """B = rho_water*g*V_displaced (eqs 38-39) [N]."""
-    return rho_water * g * volume
-
-
 def drum_mass(rho_r_eq, R, B):
     """M_r = rho_r_eq*pi*R^2*B: drum assembly mass scaled with its envelope (sizing.md) [kg]."""
     return rho_r_eq * bk.pi * R**2 * B
@@ -26,9 +21,9 @@ def system_loads(M_v0, M_r, M_b, beta_v, beta_r, beta_b, g):
 
     Returns (W, B_T, W_v, B_v, W_r, B_r): the vehicle carries the ballast.
     """
-    W_v = g * (M_v0 + M_b)
-    B_v = g * (beta_v * M_v0 + beta_b * M_b)
-    W_r = g * M_r
+    W_v = weight(M_v0 + M_b, g)
+    B_v = g * (beta_v * M_v0 + beta_b * M_b)  # buoyancy (eqs 38-39) as fractions of weight
+    W_r = weight(M_r, g)
     B_r = g * beta_r * M_r
     return W_v + W_r, B_v + B_r, W_v, B_v, W_r, B_r
 

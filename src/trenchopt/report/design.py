@@ -17,8 +17,9 @@ from ..quantities import INPUTS, SIZING, quantity
 from ..sizing.result import ConstraintResult, SizingResult
 from ..units import to_display
 from . import plots
-from .document import (SECOND_UNITS, Figure, Paragraph, Provenance, Report, Section, Table, number, percent,
-                       pretty_unit, report_date, shown, shown_with_second, solver_statistics, unit_of)
+from ..sizing.result import format_elasticity as _fmt_elasticity
+from .document import (Figure, Paragraph, Provenance, Report, Section, Table, number, percent, report_date, shown,
+                       shown_with_second, solver_statistics, unit_of)
 
 OUTPUT_GROUPS = (
     ("Kinematics and geometry", ("d_over_R", "theta_m", "u_t", "l_max", "N_a", "s", "S", "s_over_l_max")),
@@ -99,10 +100,8 @@ def _key_numbers(r: SizingResult) -> str:
 
 def _with_unit(name: str, value: float) -> str:
     """'274.16 kW (372.8 PS)': the value, its unit, and the second unit where customary."""
-    text = f"{shown(name, value)} {unit_of(name)}".strip()
-    if name in SECOND_UNITS:
-        text += f" ({shown(name, value, SECOND_UNITS[name], 4)} {pretty_unit(SECOND_UNITS[name])})"
-    return text
+    first = shown(name, value)
+    return f"{first} {unit_of(name)}".strip() + shown_with_second(name, value)[len(first):]
 
 
 def summary(designs, study=None) -> list[Paragraph]:
@@ -308,13 +307,6 @@ def constraint_table(designs) -> Table:
         elif c.active:
             highlight.append(i)
     return Table(headers, rows, caption, numeric=numeric, highlight=tuple(highlight), failing=tuple(failing))
-
-
-def _fmt_elasticity(e: float) -> str:
-    """Signed, 3 figures; below 1e-6 (solver noise on an inactive constraint) shown as 0."""
-    if e is None or not math.isfinite(e):
-        return ""
-    return "0" if abs(e) < 1e-6 else f"{e:+.3g}"
 
 
 def sensitivity_table(r: SizingResult) -> Table | None:

@@ -15,12 +15,10 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from typing import Any
 
-from ..quantities import quantity
+from ..quantities import SECOND_UNITS, quantity
 from ..units import to_display
 
 # Quantities also shown in a second unit (the paper's PS; kWh/m^3 beside MJ/m^3).
-SECOND_UNITS = {"P_r": "PS", "P_H": "PS", "P_L": "PS", "P_T": "PS", "P_A": "PS", "P_max": "PS",
-                "E_s": "kWh/m^3", "E_sT": "kWh/m^3", "E_s_max": "kWh/m^3"}
 FIGURE_DPI = 120
 
 

@@ -3,11 +3,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from ..quantities import quantity
+from ..quantities import SECOND_UNITS, quantity
 from ..units import to_display
 
-# Quantities also shown in a second unit (the paper's PS, kWh/m^3 for energy per volume).
-SECOND_UNITS = {"P_r": "PS", "P_H": "PS", "P_T": "PS", "E_s": "kWh/m^3", "E_sT": "kWh/m^3"}
 
 
 def display_rows(values: Mapping[str, float]) -> list[tuple[str, str, str, str]]:

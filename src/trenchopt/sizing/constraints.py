@@ -51,10 +51,11 @@ GROUPS: dict[str, tuple[Row, ...]] = {
              "upward pull within the depth limiter"),
     ),
     "pitching_moment": (
-        _row("pitching_moment.front", "e", "<=", lambda ns: ns["e_max_ratio"] * ns["L_track"], "e_max_ratio",
-             "no track lift-off at the rear, e <= L_track/6"),
-        _row("pitching_moment.rear", "e", ">=", lambda ns: -ns["e_max_ratio"] * ns["L_track"], "e_max_ratio",
-             "no track lift-off at the front, e >= -L_track/6"),
+        # |e| = |M_p/N| <= e_max_ratio*L_track, written without the division (N -> 0 is singular)
+        _row("pitching_moment.front", "M_p", "<=", lambda ns: ns["e_max_ratio"] * ns["L_track"] * ns["N"],
+             "e_max_ratio", "no track lift-off at the rear, M_p <= N*L_track/6"),
+        _row("pitching_moment.rear", "M_p", ">=", lambda ns: -ns["e_max_ratio"] * ns["L_track"] * ns["N"],
+             "e_max_ratio", "no track lift-off at the front, M_p >= -N*L_track/6"),
     ),
     "specific_energy": (
         _row("specific_energy", "E_s", "<=", _get("E_s_max"), "E_s_max", "process specific energy E_s <= E_s_max"),),

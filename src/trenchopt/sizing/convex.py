@@ -36,6 +36,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ..errors import InputError
 from ..physics import forces
 from ..physics import kinematics as kin
 from ..study import Study
@@ -52,7 +53,7 @@ CONSTANT_RTOL = 1e-6
 SOLVED = ("optimal", "optimal_inaccurate")
 
 
-class GPCompatibilityError(ValueError):
+class GPCompatibilityError(InputError):
     """A constraint (or the objective) of the study is not a posynomial inequality."""
 
 

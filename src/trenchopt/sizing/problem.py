@@ -101,6 +101,7 @@ class SizingProblem:
         lagrangian = f + ca.dot(lam, g)
         self.lagrangian_grad_p = ca.Function("dL_dp", [zall, ca.vertcat(p, w, w_slack), lam],
                                              [ca.gradient(lagrangian, p)])
+        self.row_parameter_jacobian = ca.Function("dg_dp", [zall, p], [ca.jacobian(g[:nr], p)])
         self.objective_values = ca.Function("J", [z, p], [ca.vertcat(*J)])
         self._solvers: dict[bool, ca.Function] = {}
         self._solver(False)
@@ -199,6 +200,13 @@ class SizingProblem:
         p = self.p0 if params is None else params
         w = np.array([weights.get(k, 0.0) for k in self.objectives])
         return np.array(self.lagrangian_grad_p(sol.z, np.concatenate([p, w, [0.0]]), sol.lam_g)).ravel()
+
+    def row_elasticity_terms(self, sol: NLPSolution, params: np.ndarray | None = None) -> np.ndarray:
+        """lam_i * d g_i / d p_k (rows x parameters): each row's share of d f*/d p_k
+        (scaled objective), so that rows sharing a parameter are told apart."""
+        p = self.p0 if params is None else params
+        jac = np.array(self.row_parameter_jacobian(sol.z, p))
+        return sol.lam_g[: self.n_rows, None] * jac
 
     def slacks(self, sol: NLPSolution) -> np.ndarray:
         """Each row's violation at an elastic solution, SI (0 where the row holds)."""

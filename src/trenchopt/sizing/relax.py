@@ -42,11 +42,12 @@ def diagnose(problem: SizingProblem, study, method: str, solver: dict, failed: I
             alone = alone or single.solution
             v, l = (a[i] for a in problem.row_table(single.solution.z))
             relaxations.append(_relaxation(problem, problem.rows[i], v, l, problem.slacks(single.solution)[i],
-                                           alone_=True))
+                                           alone_=True, design=problem.design(single.solution.z)))
     if not relaxations:  # only together: report the combined least relaxation
         values, limits = problem.row_table(sol.z)
-        relaxations = [_relaxation(problem, problem.rows[i], values[i], limits[i], slacks[i], alone_=False)
-                       for i in violated]
+        design = problem.design(sol.z)
+        relaxations = [_relaxation(problem, problem.rows[i], values[i], limits[i], slacks[i], alone_=False,
+                                   design=design) for i in violated]
     shown = alone or sol
     outputs = problem.design(shown.z)
     return SizingResult(status="infeasible", design={k: outputs[k] for k in problem.var_names}, outputs=outputs,
@@ -55,7 +56,8 @@ def diagnose(problem: SizingProblem, study, method: str, solver: dict, failed: I
                                "least-relaxation (elastic) design",), **base)
 
 
-def _relaxation(problem: SizingProblem, row, value: float, limit: float, slack: float, alone_: bool) -> Relaxation:
+def _relaxation(problem: SizingProblem, row, value: float, limit: float, slack: float, alone_: bool,
+                design) -> Relaxation:
     """What relaxing `row` by `slack` means: the limit parameter's needed value (alone_: this
     relaxation by itself restores feasibility; else only together with the others listed)."""
     unit = quantity(row.quantity).display_unit
@@ -74,11 +76,13 @@ def _relaxation(problem: SizingProblem, row, value: float, limit: float, slack: 
         cure = "cannot be met within the variables' bounds"
     together = "" if alone_ else " (together with the others listed)"
     hint = f"{row.name}: off by {short:.4g} {unit} ({row.meaning}); {cure}{together}"
-    if row.name == "drawbar_pull":
-        p = dict(zip(problem.param_names, problem.p0))
-        beta_b = p["rho_water"] / p["rho_ballast"]
-        extra = slack / (p["C_T"] * p["g"] * (1.0 - beta_b))
+    if row.name == "drawbar_pull":  # or submerged weight: ballast adds (1 - beta_b)*g*C_T of pull per kg
+        beta_b = design["rho_water"] / design["rho_ballast"]
+        extra = slack / (design["C_T"] * design["g"] * (1.0 - beta_b))
         hint += f", or {to_display('mass', extra):.3g} t more ballast"
+        needed_ballast = design["M_b"] + extra
+        if "M_b_max" in design and needed_ballast > design["M_b_max"]:
+            hint += f" (with M_b_max raised to {to_display('mass', needed_ballast):.3g} t)"
     return Relaxation(row.name, float(slack), param, float(needed), hint)
 
 

@@ -70,7 +70,7 @@ class SizingResult:
     def from_dict(cls, data: dict) -> SizingResult:
         """The inverse of ``to_dict`` (a result read back from JSON)."""
         nan = math.nan
-        d = dict(data)
+        d = {k: v for k, v in data.items() if not k.startswith("gp_bound")}  # optimize --bound --json extras
         d["objective"] = tuple(d["objective"])
         d["constraints"] = tuple(ConstraintResult(**{k: (nan if v is None and k in ("elasticity", "multiplier",
                                                                                      "rel_margin") else v)
@@ -78,7 +78,13 @@ class SizingResult:
         d["diagnosis"] = tuple(Relaxation(**{k: (nan if v is None and k == "needed" else v) for k, v in r.items()})
                                for r in d.get("diagnosis", ()))
         d["notes"] = tuple(d.get("notes", ()))
-        return cls(**d)
+        result = cls(**d)
+        for c in result.constraints:  # numbers must be numbers: a report is rendered from them
+            if not all(isinstance(getattr(c, k), (int, float)) for k in ("value", "limit", "margin")):
+                raise TypeError(f"constraint {c.name}: value, limit and margin must be numbers")
+        if not all(isinstance(v, (int, float)) for v in (*result.design.values(), *result.outputs.values())):
+            raise TypeError("design and outputs must map names to numbers")
+        return result
 
     def to_frame(self):
         """The constraint table as a DataFrame, one row per constraint."""
@@ -103,10 +109,11 @@ class SizingResult:
         return tuple(c.name for c in self.constraints if c.active)
 
     def by_sensitivity(self) -> list[ConstraintResult]:
-        """Constraints with the largest |elasticity| (then multiplier) first, then the tightest."""
+        """Active constraints first, the largest |elasticity| first among them; then the rest,
+        tightest first."""
         def key(c):
             e = abs(c.elasticity) if math.isfinite(c.elasticity) else 0.0
-            return (-e, -abs(c.multiplier) if c.active else 0.0, c.rel_margin)
+            return (not c.active, -e, c.rel_margin)
         return sorted(self.constraints, key=key)
 
     # -- text ------------------------------------------------------------------------------
@@ -121,7 +128,7 @@ class SizingResult:
             parts += ["", "No design meets the requirement. Least relaxation that would:",
                       *(f"  {r.hint}" for r in self.diagnosis)]
         if self.constraints:
-            rows = [(c.name, "*" if c.active else "", _fmt_elasticity(c.elasticity),
+            rows = [(c.name, "*" if c.active else "", format_elasticity(c.elasticity),
                      f"{to_display(c.quantity, c.value):.5g}", c.sense, f"{to_display(c.quantity, c.limit):.5g}",
                      quantity(c.quantity).display_unit, f"{100 * c.rel_margin:.3g}%")
                     for c in self.by_sensitivity()]
@@ -152,8 +159,11 @@ def _unit(name: str) -> str:
     return quantity(name.lstrip("-")).display_unit
 
 
-def _fmt_elasticity(e: float) -> str:
-    return "" if not math.isfinite(e) else f"{e:+.3g}"
+def format_elasticity(e: float | None) -> str:
+    """Signed, 3 figures; below 1e-6 (solver noise on an inactive constraint) shown as 0."""
+    if e is None or not math.isfinite(e):
+        return ""
+    return "0" if abs(e) < 1e-6 else f"{e:+.3g}"
 
 
 def _finite(obj):

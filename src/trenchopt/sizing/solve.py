@@ -22,7 +22,7 @@ METHODS = {"branch_and_bound": branch_and_bound, "enumerate": enumerate_integers
 # A later lexicographic stage keeps the earlier objectives within this of their optimum.
 LEXICOGRAPHIC_RTOL = 1e-6
 ACTIVE_TOL = 1e-5  # a row within this (scaled) of its limit is active
-SENSITIVE = 1e-4  # ... and so is a row whose elasticity exceeds this
+SENSITIVE = 1e-6  # ... and so is a row whose (scaled) multiplier exceeds this
 
 
 def optimize(study: Study, method: str = "branch_and_bound", problem: SizingProblem | None = None) -> SizingResult:
@@ -138,8 +138,12 @@ def _result(problem: SizingProblem, study: Study, objective, final: NLPSolution,
     p = problem.p0
     elasticity_of = {name: float(dJ_dp[i] * p[i] / J0) if J0 != 0 else math.nan
                      for i, name in enumerate(problem.param_names)}
-    rows = constraint_table(problem.rows, values, limits, problem.row_scale, multipliers,
-                            [elasticity_of.get(r.limit_param, math.nan) for r in problem.rows])
+    terms = problem.row_elasticity_terms(primary) * problem.objective_scale[k0]
+    row_elasticity = [float(terms[i, problem.param_names.index(r.limit_param)] * p[problem.param_names.index(
+        r.limit_param)] / J0) if r.limit_param in problem.param_names and J0 != 0 else math.nan
+        for i, r in enumerate(problem.rows)]
+    rows = constraint_table(problem.rows, values, limits, problem.row_scale, multipliers, row_elasticity,
+                            scaled_multipliers=lam)
     objective_values = {k: outputs[k.lstrip("-")] * (-1 if k.startswith("-") else 1) for k in objective}
     return SizingResult(
         study=study.name, study_hash=study.hash, law=study.law, objective=tuple(objective), status="optimal",
@@ -150,14 +154,20 @@ def _result(problem: SizingProblem, study: Study, objective, final: NLPSolution,
         notes=tuple(notes))
 
 
-def constraint_table(rows: Sequence[Row], values, limits, scales, multipliers, elasticities) -> tuple:
+def constraint_table(rows: Sequence[Row], values, limits, scales, multipliers, elasticities,
+                     scaled_multipliers=None) -> tuple:
+    """The rows as ConstraintResults. A row is active when it sits on its limit (to ACTIVE_TOL,
+    scaled) or carries a multiplier that matters (SENSITIVE, scaled); elasticities below 1e-9
+    are solver noise and shown as 0."""
     table = []
-    for row, v, l, s, mult, e in zip(rows, values, limits, scales, multipliers, elasticities):
+    scaled = scaled_multipliers if scaled_multipliers is not None else np.zeros(len(rows))
+    for row, v, l, s, mult, e, lam in zip(rows, values, limits, scales, multipliers, elasticities, scaled):
         margin = (l - v) if row.sense == "<=" else (v - l)
         rel = margin / abs(l) if l != 0 else margin / s
+        e = 0.0 if math.isfinite(e) and abs(e) < 1e-9 else e
         table.append(ConstraintResult(
             name=row.name, quantity=row.quantity, sense=row.sense, value=float(v), limit=float(l),
-            margin=float(margin), rel_margin=float(rel), active=bool(abs(margin) / s <= ACTIVE_TOL or abs(e) > SENSITIVE),
+            margin=float(margin), rel_margin=float(rel), active=bool(abs(margin) / s <= ACTIVE_TOL or lam > SENSITIVE),
             multiplier=float(max(mult, 0.0)), elasticity=float(e), limit_param=row.limit_param,
             meaning=row.meaning))
     return tuple(table)
