@@ -14,6 +14,7 @@ import numpy as np
 
 from ..pareto import objective_value
 from ..physics.discrete import simulate_cutters
+from ..physics import forces, kinematics
 from ..physics.forces import axle_force_ratios
 from ..sizing.result import SizingResult
 from ..units import to_display
@@ -92,9 +93,9 @@ def force_per_angle_figure(designs: Designs, into=None):
         o = r.outputs
         theta = np.linspace(0.0, o["theta_m"], 400)
         density = o["m"] * o["n"] / (2.0 * math.pi)
-        chip = o["U"] * np.sin(theta) / (o["f"] * o["n"])
-        f_theta = density * (o.get("A_theta", 0.0) + o["k_theta"] * chip / o["r"])
-        f_R = density * (o.get("A_R", 0.0) + o["k_R"] * chip / o["r"])
+        chip = kinematics.chip_depth(theta, o["U"], o["f"], o["n"])
+        f_theta = density * forces.tool_force(o["k_theta"], chip, o["r"], o.get("A_theta", 0.0))
+        f_R = density * forces.tool_force(o["k_R"], chip, o["r"], o.get("A_R", 0.0))
         colour = DESIGN_COLOURS[i % 3]
         deg = np.degrees(theta)
         ax.plot(deg, _kN(f_theta), color=colour, lw=1.8,
