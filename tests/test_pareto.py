@@ -99,3 +99,19 @@ def test_cli_pareto_survives_kill_9_and_resumes(tmp_path):
     assert summary["resumed"] >= done_before - 1 >= 3  # at most the point in flight is lost
     assert summary["points"] == 2 + 12
     assert rerun.stderr.strip() == ""  # no progress bar when stderr is not a terminal
+
+
+def test_unfinished_checkpoint_is_not_overwritten_without_resume_or_restart(tmp_path):
+    from trenchopt.errors import InputError
+
+    study = reference().with_limits(vdot_required=0.01245)
+    path = tmp_path / "front.jsonl"
+    compute_front(study, ("mass", "-vdot"), 4, checkpoint=path, progress=False)
+    lines = path.read_text().splitlines()
+    assert json.loads(lines[-1]) == {"complete": True}
+    compute_front(study, ("mass", "-vdot"), 4, checkpoint=path, progress=False)  # finished: may start anew
+    path.write_text("\n".join(path.read_text().splitlines()[:3]) + "\n")  # interrupted after two points
+    with pytest.raises(InputError, match="unfinished sweep"):
+        compute_front(study, ("mass", "-vdot"), 4, checkpoint=path, progress=False)
+    fresh = compute_front(study, ("mass", "-vdot"), 4, checkpoint=path, restart=True, progress=False)
+    assert fresh.resumed == 0 and len(fresh.results) == 6
