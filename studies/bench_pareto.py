@@ -38,22 +38,23 @@ Not a test: one run prints wall (and CPU) times and front-quality figures on thi
 from __future__ import annotations
 
 import argparse
+import functools
 import math
-import os
 import sys
 import time
 import warnings
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from trenchopt.indicators import Normalisation, hypervolume, non_dominated
-from trenchopt.model import evaluate
 from trenchopt.pareto import compute_front, objective_value
 from trenchopt.sizing.problem import SizingProblem
 from trenchopt.sizing.solve import optimize, solve_lexicographic
 from trenchopt.study import Study
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchkit.py, beside this script
+from benchkit import Machine, NumpySizing, Timing, fmt, footer, start_line  # noqa: E402
 
 STUDY = Path(__file__).resolve().with_name("kiost_utv.toml")
 OBJECTIVES = ("mass", "-vdot")
@@ -65,84 +66,10 @@ TARGET_FRONT = 5.0  # s, 50 points, exact integers
 TARGET_CONT = 0.5  # s, 50 points, m and n fixed
 TARGET_RATIO = 10.0
 
-
-# -- timing ----------------------------------------------------------------------------------
-@dataclass
-class Timing:
-    wall: list = field(default_factory=list)
-    cpu: list = field(default_factory=list)
-
-    def run(self, fn, *args, **kwargs):
-        t0, c0 = time.perf_counter(), time.process_time()
-        out = fn(*args, **kwargs)
-        self.wall.append(time.perf_counter() - t0)
-        self.cpu.append(time.process_time() - c0)
-        return out
-
-    @property
-    def median(self) -> float:
-        return float(np.median(self.wall))
-
-    @property
-    def cpu_median(self) -> float:
-        return float(np.median(self.cpu))
-
-    def spread(self) -> str:
-        return f"{min(self.wall):.3f}-{max(self.wall):.3f} s" if len(self.wall) > 1 else "-"
+fmt_s = functools.partial(fmt, ms_digits=1, micro=False)  # 12.3 ms, 1.234 s
 
 
-def fmt_s(x: float) -> str:
-    return "-" if not math.isfinite(x) else (f"{x * 1e3:.1f} ms" if x < 1 else f"{x:.3f} s")
-
-
-def contention(repeat: int = 7) -> float:
-    """Median wall/CPU of a pure-Python busy loop: ~1 idle, > 1 when waiting for a CPU."""
-    ratios = []
-    for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.process_time()
-        s = 0
-        for i in range(50_000):
-            s += i * i
-        ratios.append((time.perf_counter() - t0) / max(time.process_time() - c0, 1e-9))
-    return float(np.median(ratios))
-
-
-# -- the same problem on numpy, population at once -------------------------------------------
-class NumpySizing:
-    """The study's sizing problem in SI on numpy arrays: X (pop, n_var) in study.variables order;
-    F = (mass, -vdot); G = row.violation / row_scale, <= 0 feasible (every enabled row)."""
-
-    def __init__(self, study: Study):
-        sp = SizingProblem(study)
-        self.study = study
-        self.names = list(study.variables)
-        self.lower = np.array([v.lower for v in study.variables.values()])
-        self.upper = np.array([v.upper for v in study.variables.values()])
-        self.integer = np.array([v.integer for v in study.variables.values()])
-        self.rows = sp.rows
-        self.row_scale = np.asarray(sp.row_scale, dtype=float)
-        self.params = {k: float(study.value(k)) for k in sp.param_names}
-
-    def namespace(self, X: np.ndarray) -> dict:
-        ns = dict(self.params)
-        ns.update({k: X[:, i] for i, k in enumerate(self.names)})
-        ns.update(evaluate(ns, self.study.law, "mass_model"))
-        return ns
-
-    def evaluate(self, X: np.ndarray):
-        X = np.atleast_2d(np.asarray(X, dtype=float))
-        npop = X.shape[0]
-        with np.errstate(all="ignore"):
-            ns = self.namespace(X)
-            F = np.column_stack([np.broadcast_to(-ns[k[1:]] if k.startswith("-") else ns[k], (npop,))
-                                 for k in OBJECTIVES]).astype(float)
-            G = np.column_stack([np.broadcast_to(r.violation(ns), (npop,)) for r in self.rows]).astype(float)
-            G = G / self.row_scale
-        G[~np.isfinite(G)] = 1e6  # a NaN design (outside the model's domain) is infeasible
-        F[~np.isfinite(F)] = 1e12
-        return F, G
-
-
+# -- pymoo: the numpy problem (benchkit.NumpySizing), population at once -------------------------
 def pymoo_problem(np_problem: NumpySizing):
     from pymoo.core.problem import Problem
 
@@ -280,9 +207,8 @@ def main(argv=None) -> int:
     scale = points / 50.0  # the targets are for 50 points; a smaller run is judged pro rata
 
     t_start = time.perf_counter()
-    load0, busy0 = os.getloadavg(), contention()
-    print(f"bench_pareto: {args.study.name}; python {sys.version.split()[0]}; {os.cpu_count()} CPUs; "
-          f"load average {load0[0]:.2f} at start")
+    machine0 = Machine.now()
+    print(start_line("bench_pareto", args.study, machine0))
     base = Study.from_toml(args.study)
     study = base.with_limits(vdot_required=VDOT_FLOOR)
     problems: list[str] = []
@@ -312,7 +238,7 @@ def main(argv=None) -> int:
     _, Fc = front_arrays(cont)
 
     # -- 2. NSGA-II ------------------------------------------------------------------------------
-    npp = NumpySizing(study)
+    npp = NumpySizing(SizingProblem(study), OBJECTIVES)
     # the numpy problem agrees with trenchopt's at trenchopt's own points
     Xt = np.array([[front.results[i].design[k] for k in npp.names] for i in rows_t])
     Ft_np, Gt_np = npp.evaluate(Xt)
@@ -359,7 +285,7 @@ def main(argv=None) -> int:
         check = (masses, designs, gap, t_chk.median)
 
     # -- the table -------------------------------------------------------------------------------
-    load1, busy1 = os.getloadavg(), contention()
+    machine1 = Machine.now()
     print(f"problem: {len(npp.names)} variables ({', '.join(npp.names)}; m, n integer), {len(npp.rows)} rows "
           f"({len(base.constraints)} groups), objectives {OBJECTIVES}, vdot_required = {VDOT_FLOOR} m^3/s")
     print(f"common normalisation (trenchopt's exact front, its {len(Ft)} non-dominated points): "
@@ -464,15 +390,7 @@ def main(argv=None) -> int:
     print(f"(informative: t_NSGA-II / t_trenchopt continuous = {ratio_c:.2f}x wall, "
           f"{t_ga.cpu_median / t_cont.cpu_median:.2f}x CPU)")
     print()
-    ncpu = os.cpu_count() or 1
-    print(f"load average {load0[0]:.2f} -> {load1[0]:.2f} on {ncpu} CPUs; wall/CPU of a busy loop "
-          f"{busy0:.2f} -> {busy1:.2f}; repeats {repeat} after one warm-up; total {time.perf_counter() - t_start:.1f} s")
-    if max(load0[0], load1[0]) > 0.75 * ncpu or max(busy0, busy1) > 1.2:
-        print("note: the machine was busy: wall medians are inflated, CPU medians are the steadier figure")
-    if problems:
-        print("\nproblems:")
-        for p in dict.fromkeys(problems):
-            print(f"  - {p}")
+    footer(machine0, machine1, t_start, problems, detail=f"repeats {repeat} after one warm-up")
     return 0
 
 

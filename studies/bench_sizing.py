@@ -24,90 +24,26 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 import time
 import warnings
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import minimize
 
-from trenchopt.model import evaluate
 from trenchopt.sizing.problem import NLPSolution, SizingProblem
 from trenchopt.sizing.solve import optimize
 from trenchopt.study import Study
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchkit.py, beside this script
+from benchkit import Machine, NumpySizing, Timing, clock, fmt, footer, since, start_line  # noqa: E402
 
 STUDY = Path(__file__).resolve().with_name("kiost_utv.toml")
 MASS = {"mass": 1.0}
 DC_T = 1e-3  # relative parameter change between warm solves
 PERTURB = 1e-3  # warm start for the side by side: optimum + PERTURB*(ub - lb)*(+-1)
 AGREE_RTOL = 1e-6  # optima closer than this agree (the lexicographic tolerance of solve.py)
-
-
-# -- timing ----------------------------------------------------------------------------------
-@dataclass
-class Case:
-    name: str
-    target: float | None = None  # seconds, on the wall median
-    wall: list = field(default_factory=list)
-    cpu: list = field(default_factory=list)
-    note: str = ""
-
-    def add(self, wall: float, cpu: float) -> None:
-        self.wall.append(wall)
-        self.cpu.append(cpu)
-
-    @property
-    def median(self) -> float:
-        return float(np.median(self.wall))
-
-    @property
-    def iqr(self) -> float:
-        q25, q75 = np.percentile(self.wall, [25, 75])
-        return float(q75 - q25)
-
-    @property
-    def cpu_median(self) -> float:
-        return float(np.median(self.cpu))
-
-    def verdict(self, cpu: bool = False) -> str:
-        if self.target is None:
-            return "-"
-        return "pass" if (self.cpu_median if cpu else self.median) <= self.target else "FAIL"
-
-
-def clock():
-    return time.perf_counter(), time.process_time()
-
-
-def since(t):
-    return time.perf_counter() - t[0], time.process_time() - t[1]
-
-
-def fmt(seconds: float) -> str:
-    if not math.isfinite(seconds):
-        return "-"
-    if seconds < 1e-3:
-        return f"{seconds * 1e6:.0f} us"
-    if seconds < 1.0:
-        return f"{seconds * 1e3:.2f} ms"
-    return f"{seconds:.3f} s"
-
-
-def contention(repeat: int = 7) -> float:
-    """Median wall/CPU ratio of a pure-Python busy loop: ~1 on an idle machine; above 1 the
-    process is waiting for a CPU, and every wall time here is inflated by about that factor."""
-    ratios = []
-    for _ in range(repeat):
-        t = clock()
-        s = 0
-        for i in range(50_000):
-            s += i * i
-        wall, cpu = since(t)
-        ratios.append(wall / max(cpu, 1e-9))
-    return float(np.median(ratios))
 
 
 def rel(a: float, b: float) -> float:
@@ -118,67 +54,8 @@ def median_int(values) -> str:
     return f"{np.median(values):g}" if len(values) else "-"
 
 
-# -- the continuous problem for scipy -----------------------------------------------------------
-class NumpyProblem:
-    """The SizingProblem's continuous NLP at fixed integers, on numpy floats: the free variables
-    (those with lb < ub once m, n are fixed), scaled as in the NLP; mass/objective_scale; rows
-    g_i = row.violation(ns)/row_scale <= 0 from trenchopt.model.evaluate."""
-
-    def __init__(self, problem: SizingProblem, fixed: dict):
-        self.problem = problem
-        nv = problem.n_vars
-        lbz, ubz = problem.bounds(fixed)
-        self.lbz, self.ubz = lbz[:nv], ubz[:nv]
-        self.free = np.flatnonzero(self.lbz < self.ubz)
-        self.base = np.clip(problem.z0, self.lbz, self.ubz)  # the fixed entries come from here
-        self.params = {k: float(v) for k, v in zip(problem.param_names, problem.p0)}
-        self.i_mass = problem.index("mass")
-        self.mass_scale = problem.objective_scale[problem.objectives.index("mass")]
-        self.bounds = list(zip(self.lbz[self.free], self.ubz[self.free]))
-        self.n_model = 0  # model evaluations (one per constraint call)
-
-    def full(self, x: np.ndarray) -> np.ndarray:
-        z = self.base.copy()
-        z[self.free] = x
-        return z
-
-    def reduce(self, z: np.ndarray) -> np.ndarray:
-        return np.asarray(z[: self.problem.n_vars])[self.free].copy()
-
-    def namespace(self, z: np.ndarray) -> dict:
-        p = self.problem
-        ns = dict(self.params)
-        ns.update({k: float(z[i] * p.scale[i]) for i, k in enumerate(p.var_names)})
-        ns.update(evaluate(ns, p.study.law, "mass_model"))
-        return ns
-
-    def g(self, z: np.ndarray) -> np.ndarray:
-        """Scaled rows at full scaled vector z (<= 0 feasible)."""
-        self.n_model += 1
-        ns = self.namespace(z)
-        return np.array([float(r.violation(ns)) for r in self.problem.rows]) / self.problem.row_scale
-
-    def mass(self, z: np.ndarray) -> float:
-        return float(z[self.i_mass] * self.problem.scale[self.i_mass])
-
-    # scipy's callables, on the free variables
-    def objective(self, x: np.ndarray) -> float:
-        return self.full(x)[self.i_mass] * self.problem.scale[self.i_mass] / self.mass_scale
-
-    def ineq(self, x: np.ndarray) -> np.ndarray:
-        return -self.g(self.full(x))  # SLSQP: fun(x) >= 0
-
-    def violations(self, z: np.ndarray) -> tuple[float, float]:
-        """(largest scaled row violation, largest scaled bound violation) at full z."""
-        n = self.n_model
-        row = float(max(np.max(self.g(z)), 0.0))
-        self.n_model = n
-        bound = float(max(np.max(self.lbz - z[: self.problem.n_vars]),
-                          np.max(z[: self.problem.n_vars] - self.ubz), 0.0))
-        return row, bound
-
-
-def slsqp(npp: NumpyProblem, z0: np.ndarray, ftol: float, maxiter: int):
+# -- SLSQP (finite differences) on the numpy problem -------------------------------------------
+def slsqp(npp: NumpySizing, z0: np.ndarray, ftol: float, maxiter: int):
     npp.n_model = 0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # e.g. values outside bounds in the FD steps
@@ -215,15 +92,13 @@ def main(argv=None) -> int:
     n_warm, n_cold, n_slsqp, n_opt = 5 * N, N, max(3, N // 3), max(3, N // 5)
 
     t_start = time.perf_counter()
-    load0 = os.getloadavg()
-    busy0 = contention()
-    print(f"bench_sizing: {args.study.name}; python {sys.version.split()[0]}; {os.cpu_count()} CPUs; "
-          f"load average {load0[0]:.2f} at start")
+    machine0 = Machine.now()
+    print(start_line("bench_sizing", args.study, machine0))
     print(f"repeats: warm {n_warm}, cold {n_cold}, SLSQP {n_slsqp}, optimize {n_opt}, enumerate "
           f"{0 if args.no_enumerate else 1}")
     study = Study.from_toml(args.study)
     problems: list[str] = []
-    cases: list[Case] = []
+    cases: list[Timing] = []
     ratios: list[tuple[str, str]] = []
 
     # the reference optimum (untimed for the table: its first call also loads Ipopt's plugin)
@@ -245,7 +120,7 @@ def main(argv=None) -> int:
     state = base
     for k in range(4):  # untimed: creates the warm-start solver, settles the alternation
         state = problem.solve(MASS, fixed=fixed, params=params[(k + 1) % 2], start=state)
-    warm = Case("1 warm continuous solve (hot start, C_T +-1e-3)", target=2e-3)
+    warm = Timing("1 warm continuous solve (hot start, C_T +-1e-3)", target=2e-3)
     warm_ipopt, warm_iters, warm_fail = [], [], 0
     for k in range(n_warm):
         par = params[k % 2]
@@ -270,7 +145,7 @@ def main(argv=None) -> int:
 
     # informative: the same re-solve started from the previous primal point only (no multipliers,
     # Ipopt's cold options), and a plain cold solve on the built problem
-    primal = Case("  warm, primal start only (no multipliers)")
+    primal = Timing("  warm, primal start only (no multipliers)")
     primal_iters = []
     state2 = base
     for k in range(n_warm // 2 or 1):
@@ -281,7 +156,7 @@ def main(argv=None) -> int:
         state2 = sol if sol.success else state2
     primal.note = f"iterations median {median_int(primal_iters)}"
     cases.append(primal)
-    solve_only = Case("  cold solve only (problem built)")
+    solve_only = Timing("  cold solve only (problem built)")
     cold_iters = []
     for _ in range(n_cold):
         t = clock()
@@ -292,7 +167,7 @@ def main(argv=None) -> int:
     cases.append(solve_only)
 
     # -- 2. cold solve including the build -----------------------------------------------------
-    cold = Case("2 cold: SizingProblem(study) + one solve", target=0.150)
+    cold = Timing("2 cold: SizingProblem(study) + one solve", target=0.150)
     builds, cold_mass = [], []
     for _ in range(n_cold):
         t = clock()
@@ -309,7 +184,7 @@ def main(argv=None) -> int:
     cases.append(cold)
 
     # -- 3. the exact integer optimum -------------------------------------------------------------
-    bb = Case("3 optimize(study), branch_and_bound", target=0.5)
+    bb = Timing("3 optimize(study), branch_and_bound", target=0.5)
     bb_stats = []
     for _ in range(n_opt):
         t = clock()
@@ -324,7 +199,7 @@ def main(argv=None) -> int:
                f"{fmt(float(np.median([x['build_time'] for x in bb_stats])))}")
     cases.append(bb)
     if not args.no_enumerate:
-        en = Case("  optimize(study, method='enumerate'), once")
+        en = Timing("  optimize(study, method='enumerate'), once")
         t = clock()
         res_en = optimize(study, method="enumerate")
         en.add(*since(t))
@@ -344,9 +219,9 @@ def main(argv=None) -> int:
             problems.append("enumerate and branch_and_bound disagree on the optimum")
 
     # -- 4. SLSQP (finite differences) against Ipopt on the same continuous problem -------------
-    npp = NumpyProblem(problem, fixed)
+    npp = NumpySizing(problem, fixed=fixed)
     z_opt = base.z[: problem.n_vars]
-    v_np = np.array([float(r.value(npp.namespace(z_opt))) for r in problem.rows])
+    v_np = np.array([float(r.value(npp.namespace_z(z_opt))) for r in problem.rows])
     v_ca, _ = problem.row_table(base.z)
     d_rows = float(np.max(np.abs(v_np - v_ca) / problem.row_scale))
     if d_rows > 1e-9:
@@ -372,7 +247,7 @@ def main(argv=None) -> int:
             ("warm", z_warm, [("Ipopt (same start, primal)", start_at(problem, z_warm), False),
                               ("Ipopt (same start + optimum's multipliers, hot)",
                                start_at(problem, z_warm, base), True)])):
-        sl = Case(f"4 SLSQP-FD, {label} start")
+        sl = Timing(f"4 SLSQP-FD, {label} start")
         fevs, mevs, its = [], [], []
         for _ in range(n_slsqp):
             t = clock()
@@ -397,7 +272,7 @@ def main(argv=None) -> int:
             problems.append(f"SLSQP ({label} start) disagrees with Ipopt: mass rel diff {d:+.1e}, "
                             f"row violation {row_sl:.1e}")
         for name, start, hot in ipopt_starts:
-            ip = Case(f"  {name}, {label}")
+            ip = Timing(f"  {name}, {label}")
             ip_iters, ip_mass = [], []
             for _ in range(n_slsqp if label == "cold" else n_warm // 5 or 1):
                 t = clock()
@@ -413,8 +288,7 @@ def main(argv=None) -> int:
             ratios.append((f"SLSQP / {name}, {label} (CPU)", f"{sl.cpu_median / ip.cpu_median:.1f}"))
 
     # -- the table -----------------------------------------------------------------------------
-    load1 = os.getloadavg()
-    busy1 = contention()
+    machine1 = Machine.now()
     print()
     w = max(len(c.name) for c in cases)
     head = (f"{'case':<{w}}  {'n':>4}  {'median':>10}  {'IQR':>10}  {'CPU med':>10}  {'target':>9}  "
@@ -441,16 +315,7 @@ def main(argv=None) -> int:
               "below a strictly feasible optimizer's.)")
     print("(T_act and X1 do not affect mass: at a stage-1 optimum they are wherever each solver left them.)")
     print()
-    ncpu = os.cpu_count() or 1
-    print(f"load average {load0[0]:.2f} -> {load1[0]:.2f} on {ncpu} CPUs; wall/CPU of a busy loop "
-          f"{busy0:.2f} -> {busy1:.2f}; total {time.perf_counter() - t_start:.1f} s")
-    if max(load0[0], load1[0]) > 0.75 * ncpu or max(busy0, busy1) > 1.2:
-        print("note: the machine was busy (load average near or above the CPU count): wall medians are "
-              "inflated, CPU medians are the steadier figure")
-    if problems:
-        print("\nproblems:")
-        for p in dict.fromkeys(problems):
-            print(f"  - {p}")
+    footer(machine0, machine1, t_start, problems, busy_why=" (load average near or above the CPU count)")
     return 0
 
 
