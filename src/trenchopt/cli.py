@@ -50,7 +50,7 @@ def analyze(pairs, preset, as_json):
     if as_json:
         click.echo(json.dumps(outputs, indent=2))
         return
-    from .report.text import display_rows, format_table
+    from .tables import display_rows, format_table
 
     click.echo(format_table(display_rows(outputs), headers=("name", "value", "unit", "quantity")))
 

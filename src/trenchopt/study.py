@@ -21,7 +21,7 @@ from .errors import InputError
 from .model import COMMON, DEFAULTS, FORCE_CONSTANTS, LOADS
 from .physics.cutting_laws import LAWS
 from .quantities import INPUTS, OUTPUTS, SIZING, quantity
-from .sizing.constraints import ALWAYS_ON, GROUP_LIMITS, GROUPS
+from .constraints import ALWAYS_ON, GROUP_LIMITS, GROUPS
 from .units import parse_value
 
 INTEGERS = ("m", "n")

@@ -40,7 +40,7 @@ from ..errors import InputError
 from ..physics import forces
 from ..physics import kinematics as kin
 from ..study import Study
-from .constraints import GROUPS
+from ..constraints import GROUPS
 
 # Rows the GP leaves out: not GP-compatible (Ws >= posynomial), or using X1 (the pitching moment).
 DROPPED = ("ballast.min", "pitching_moment.front", "pitching_moment.rear")

@@ -21,7 +21,7 @@ import numpy as np
 from ..model import evaluate
 from ..quantities import OUTPUTS
 from ..study import Study
-from .constraints import GROUPS, Row
+from ..constraints import GROUPS, Row
 
 IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-10,
          "ipopt.acceptable_tol": 1e-7, "ipopt.max_iter": 1000, "expand": True}

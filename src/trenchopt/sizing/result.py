@@ -11,7 +11,7 @@ import math
 from dataclasses import asdict, dataclass, field
 
 from ..quantities import quantity
-from ..report.text import display_rows, format_table
+from ..tables import display_rows, format_table
 from ..units import to_display
 
 

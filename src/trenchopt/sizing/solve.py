@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import InputError
 from ..model import evaluate
 from ..study import Study
-from .constraints import GROUPS, Row
+from ..constraints import GROUPS, Row
 from .integer import IntegerOptimum, branch_and_bound, enumerate_integers
 from .problem import NLPSolution, SizingProblem
 from .relax import diagnose

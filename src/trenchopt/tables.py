@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from ..quantities import SECOND_UNITS, quantity
-from ..units import to_display
+from .quantities import SECOND_UNITS, quantity
+from .units import to_display
 
 
 
