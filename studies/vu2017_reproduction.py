@@ -638,6 +638,14 @@ def write_outputs(res: dict, out: Path) -> None:
                             bottom=0.6 / h, top=1.0 - 0.4 / h, wspace=wspace)
         save_figure_atomic(fig, out / f"{stem}.png", dpi=100)
 
+    def dress(ax, xlabel: str, ylabel: str, xlim, title: str, **legend) -> None:
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        ax.set_xlim(*xlim)
+        ax.grid(alpha=0.3)
+        ax.legend(**legend)
+        ax.set_title(title)
+
     PS = PAPER_STATES
     kN = lambda v: np.asarray(v) * disp("H", 1.0, "kN")  # noqa: E731
     K18 = TABLE1["K"]
@@ -716,12 +724,8 @@ def write_outputs(res: dict, out: Path) -> None:
         ax.plot(g.theta_deg, kN(g.f_R_N), color=c, lw=1.8, ls="--")
     ax.plot([], [], color="k", ls="--", label=f"f_R (dashed) = K·f_θ, K = {K18:g}")
     ax.axvline(PS["fig9b"]["theta_deg_of_max_deep"], color="0.5", lw=0.8, ls=":")
-    ax.set_xlabel("angle from entry θ [deg]")
-    ax.set_ylabel("tool force of one cutter [kN]")
-    ax.set_xlim(0, 180)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7.5)
-    ax.set_title("Vu et al. 2017, Figure 9(b): tool forces f_θ, f_R of one cutter (Table 1)")
+    dress(ax, "angle from entry θ [deg]", "tool force of one cutter [kN]", (0, 180),
+          "Vu et al. 2017, Figure 9(b): tool forces f_θ, f_R of one cutter (Table 1)", fontsize=7.5)
     save_png(FILES["fig9b"], fig)
 
     # Figure 9c, 10, 11 share the sweep
@@ -738,12 +742,8 @@ def write_outputs(res: dict, out: Path) -> None:
     ax.scatter([TABLE1["d"] / TABLE1["R"]], [kN(TABLE1_PRINTED["H"])], marker="s", color="C3", zorder=6,
                label="paper, Table 1 H at d = 0.3 m")
     ax.axhline(0.0, color="0.6", lw=0.8)
-    ax.set_xlabel("depth ratio d/R [-]")
-    ax.set_ylabel("axle force [kN]")
-    ax.set_xlim(0, 2)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(f"Vu et al. 2017, Figure 9(c): H and V, K = {K18:g} (Table 1)")
+    dress(ax, "depth ratio d/R [-]", "axle force [kN]", (0, 2),
+          f"Vu et al. 2017, Figure 9(c): H and V, K = {K18:g} (Table 1)", fontsize=8)
     save_png(FILES["fig9c"], fig)
 
     kNm = disp("T", 1.0, "kN*m")
@@ -755,12 +755,8 @@ def write_outputs(res: dict, out: Path) -> None:
     ax.scatter([2 * TABLE1["R"]], [PS["fig10"]["T_at_2R"] * kNm], label="paper (text), d = 2R", **PAPER_MARK)
     ax.scatter([TABLE1["d"]], [TABLE1_PRINTED["T"] * kNm], marker="s", color="C3", zorder=6,
                label="paper, Table 1")
-    ax.set_xlabel("cutting depth d [m]")
-    ax.set_ylabel("drum torque T [kN m]")
-    ax.set_xlim(0, 2 * TABLE1["R"] * 1.03)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    ax.set_title("Vu et al. 2017, Figure 10: torque (Table 1)")
+    dress(ax, "cutting depth d [m]", "drum torque T [kN m]", (0, 2 * TABLE1["R"] * 1.03),
+          "Vu et al. 2017, Figure 10: torque (Table 1)")
     save_png(FILES["fig10"], fig)
 
     kW, kWm2 = disp("P_r", 1.0, "kW"), disp("Q", 1.0, "kW/m^2")
@@ -817,12 +813,8 @@ def write_outputs(res: dict, out: Path) -> None:
     ax.axvline(tr["U"] * mph, color="C3", ls="--", lw=1)
     ax.scatter([tr["U"] * mph], [kN(tr["H"])], marker="s", color="C3", zorder=6,
                label=f"Table 1: U = {tr['U'] * mph:.0f} m/h, H = {kN(tr['H']):.1f} kN")
-    ax.set_xlabel("traverse speed U [m/h]")
-    ax.set_ylabel("force [kN]")
-    ax.set_xlim(0, df.U_m_per_h.iloc[-1])
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
-    ax.set_title("Table 1 machine: thrust needed vs drawbar pull (d = 0.3 m, 60 rpm)")
+    dress(ax, "traverse speed U [m/h]", "force [kN]", (0, df.U_m_per_h.iloc[-1]),
+          "Table 1 machine: thrust needed vs drawbar pull (d = 0.3 m, 60 rpm)", fontsize=8, loc="upper left")
     save_png(FILES["traction"], fig)
 
     # Discrete cutters
@@ -838,12 +830,8 @@ def write_outputs(res: dict, out: Path) -> None:
         ax.plot(frac, h.T / c["T_mean"], color=f"C{i}", lw=1.5,
                 label=f"{lab}: mean {c['T_mean'] * kNm:.2f} kN m, peak {c['T_peak'] * kNm:.2f} kN m")
     ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
-    ax.set_xlabel("drum rotation / cutter pitch 2π/(m·n) [-]")
-    ax.set_ylabel("T(t) / mean T [-]")
-    ax.set_xlim(0, 1)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title("Discrete cutters over one pitch, Table 1 (d = 0.3 m)")
+    dress(ax, "drum rotation / cutter pitch 2π/(m·n) [-]", "T(t) / mean T [-]", (0, 1),
+          "Discrete cutters over one pitch, Table 1 (d = 0.3 m)", fontsize=8)
     save_png(FILES["discrete"], fig)
     save_csv(FILES["discrete"], pd.DataFrame(rows, columns=["m", "n", "phase_over_pitch", "phase_deg", "T_kNm"]))
 
