@@ -187,7 +187,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     record = _Checkpoint(checkpoint, study, objectives, points, resume, restart)
     results, kinds, epss = [], [], []
     start = None
-    anchor_solutions = []
+    anchor_solutions = {}  # anchor index -> its NLP solution (not for anchors read from a checkpoint)
     # anchors: each objective's own lexicographic optimum
     for k in range(len(objectives)):
         r = record.get(len(results))
@@ -195,7 +195,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
             r, start = solve_lexicographic(study, _anchor_order(objectives, k), method=method, polish=ties,
                                            problem=problem, start=start, diagnose_failure=False)
             if start is not None:
-                anchor_solutions.append(start)
+                anchor_solutions[k] = start
             record.put(len(results), "anchor", {}, r)
         results.append(r)
         kinds.append("anchor")
@@ -207,6 +207,10 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
         raise error(f"front {list(objectives)}: the anchor optimum of {objectives[failed[0]]} is {r.status} "
                     f"({'; '.join(r.notes)}); the study has no front")
     grid = _grid(results, objectives, points)
+    # the sweep starts at the first objective's anchor and walks towards the others: start from
+    # it, and let each point's root also try the other anchors (the basins at the far end)
+    start = anchor_solutions.get(0)
+    others = [sol for k, sol in sorted(anchor_solutions.items()) if k != 0]
     incumbent = None
     bar = _progress(len(grid), progress, " vs ".join(objectives))
     for eps in grid:
@@ -214,7 +218,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
         r = record.get(i)
         if r is None:
             r, sol = solve_lexicographic(study, objectives, method=method, problem=problem, eps=eps, polish=ties,
-                                         start=start, extra_starts=anchor_solutions, incumbent=incumbent,
+                                         start=start, extra_starts=others, incumbent=incumbent,
                                          diagnose_failure=False)
             start = sol or start
             record.put(i, "sweep", eps, r)
