@@ -180,3 +180,16 @@ def test_check_reports_the_paper_machine_failing_drawbar_pull(capsys):
     assert "drawbar_pull" in capsys.readouterr().out
     assert main(args[:-2]) == 2  # X1 not set: bad input
     assert "X1" in capsys.readouterr().err
+
+
+def test_a_constraint_switched_off_in_python(ref_result):
+    """Without drawbar pull the carrier needs no ballast for traction: the least mass can only
+    fall, and the row is gone from the table; geometry cannot be switched off."""
+    from trenchopt.errors import InputError
+
+    r = optimize(reference().without("drawbar_pull"))
+    assert r.status == "optimal" and "drawbar_pull" not in {c.name for c in r.constraints}
+    assert r.objective_values["mass"] < ref_result.objective_values["mass"]
+    assert r.outputs["M_b"] == pytest.approx(0.0, abs=1.0)
+    with pytest.raises(InputError, match="geometry"):
+        reference().without("slot_depth")

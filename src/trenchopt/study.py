@@ -97,9 +97,16 @@ class Study:
                                    changes=(*self.changes, *(f"limit {k}={v!r}" for k, v in parsed.items()))
                                    ).validated()
 
-    def with_constraints(self, groups) -> Study:
-        return dataclasses.replace(self, constraints=tuple(groups),
-                                   changes=(*self.changes, f"constraints {','.join(groups)}"))
+    def without(self, *groups: str) -> Study:
+        """A copy with these constraint groups switched off (the geometry groups stay on)."""
+        for group in groups:
+            if group not in GROUPS:
+                raise InputError(f"without {group}: unknown constraint (valid: {', '.join(GROUPS)})")
+            if group in ALWAYS_ON:
+                raise InputError(f"without {group}: {group} is geometry and cannot be switched off")
+        kept = tuple(g for g in self.constraints if g not in groups)
+        return dataclasses.replace(self, constraints=kept,
+                                   changes=(*self.changes, *(f"without {g}" for g in groups))).validated()
 
     @property
     def hash(self) -> str:

@@ -10,11 +10,11 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from ..errors import InputError
+from ..jsonable import plain
 from .atomic import write_bytes_atomic
 from .document import Report
 
@@ -111,19 +111,6 @@ def write_files(report: Report, out_dir, formats: Sequence[str] = FORMATS) -> li
 
 
 # -- data --------------------------------------------------------------------------------------
-def plain(obj):
-    """JSON-ready: numpy scalars to Python, nan/inf to None, tuples to lists."""
-    if isinstance(obj, dict):
-        return {str(k): plain(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [plain(v) for v in obj]
-    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
-        obj = obj.item()
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    return obj
-
-
 def json_bytes(data) -> bytes:
     return (json.dumps(plain(data), indent=2, allow_nan=False) + "\n").encode("utf-8")
 

@@ -102,7 +102,6 @@ class SizingProblem:
         self.lagrangian_grad_p = ca.Function("dL_dp", [zall, ca.vertcat(p, w, w_slack), lam],
                                              [ca.gradient(lagrangian, p)])
         self.row_parameter_jacobian = ca.Function("dg_dp", [zall, p], [ca.jacobian(g[:nr], p)])
-        self.objective_values = ca.Function("J", [z, p], [ca.vertcat(*J)])
         self._solvers: dict[bool, ca.Function] = {}
         self._solver(False)
         self.build_time = time.perf_counter() - t0

@@ -10,6 +10,7 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 
+from ..jsonable import plain
 from ..quantities import quantity
 from ..tables import display_rows, format_table
 from ..units import to_display
@@ -61,7 +62,7 @@ class SizingResult:
 
     # -- data ------------------------------------------------------------------------------
     def to_dict(self) -> dict:
-        return _finite(asdict(self))
+        return plain(asdict(self))
 
     def to_json(self, indent: int = 2) -> str:
         return json.dumps(self.to_dict(), indent=indent)
@@ -164,14 +165,3 @@ def format_elasticity(e: float | None) -> str:
     if e is None or not math.isfinite(e):
         return ""
     return "0" if abs(e) < 1e-6 else f"{e:+.3g}"
-
-
-def _finite(obj):
-    """JSON has no nan/inf: write them as None."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    return obj
