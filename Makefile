@@ -25,8 +25,8 @@ install: $(STAMP)
 # (beside the paper's Table 1 machine) and the Pareto fronts with their reports.
 study: $(STAMP)
 	$(PY) studies/vu2017_reproduction.py --out out/vu2017
-	$(VENV)/bin/trenchopt report studies/kiost_utv.toml --out out/kiost_utv --format html,md,pdf
-	$(VENV)/bin/trenchopt pareto studies/kiost_utv.toml --out out/kiost_utv --format html,md,pdf
+	$(VENV)/bin/trenchopt report studies/kiost_utv.toml --out out/kiost_utv --format html,md,pdf  # computes the first front
+	$(VENV)/bin/trenchopt pareto studies/kiost_utv.toml --out out/kiost_utv --format html,md,pdf  # reuses it
 
 test: $(STAMP) $(TSTAMP)
 	TRENCHOPT_SLOW=1 $(PY) -m pytest -q

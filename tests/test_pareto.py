@@ -109,7 +109,9 @@ def test_unfinished_checkpoint_is_not_overwritten_without_resume_or_restart(tmp_
     compute_front(study, ("mass", "-vdot"), 4, checkpoint=path, progress=False)
     lines = path.read_text().splitlines()
     assert json.loads(lines[-1]) == {"complete": True}
-    compute_front(study, ("mass", "-vdot"), 4, checkpoint=path, progress=False)  # finished: may start anew
+    again = compute_front(study, ("mass", "-vdot"), 4, checkpoint=path, progress=False)
+    assert again.resumed == len(again.results) == 6  # finished, same front: read back, not recomputed
+    assert path.read_text().splitlines() == lines
     path.write_text("\n".join(path.read_text().splitlines()[:3]) + "\n")  # interrupted after two points
     with pytest.raises(InputError, match="unfinished sweep"):
         compute_front(study, ("mass", "-vdot"), 4, checkpoint=path, progress=False)

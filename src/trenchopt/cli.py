@@ -191,6 +191,8 @@ def pareto(study, out, resume, restart, points, formats, method, progress):
               help="Compute the study's first Pareto front and mark the design on it.")
 def report(source, out, formats, compare, with_front):
     """A design-review report: of a study's optimum, or of a result saved as JSON."""
+    from pathlib import Path
+
     from .report import write_report
 
     chosen = _formats(formats)
@@ -209,8 +211,11 @@ def report(source, out, formats, compare, with_front):
         if with_front and study.fronts and result.success:
             from .pareto import compute_front
 
-            spec = study.fronts[0]
-            front = compute_front(study.with_limits(**spec.limits), spec.objectives, spec.points)
+            from .pareto import front_name
+
+            spec = study.fronts[0]  # checkpointed where `trenchopt pareto` will find it, finished
+            front = compute_front(study.with_limits(**spec.limits), spec.objectives, spec.points,
+                                  checkpoint=Path(out) / front_name(spec.objectives) / "checkpoint.jsonl")
         from .report.atomic import write_text_atomic
 
         write_text_atomic(f"{out}/result.json", result.to_json())

@@ -141,6 +141,8 @@ class Front:
         head = (f"{s['study']}: front of {' vs '.join(self.objectives)}: {s['pareto_optimal']} Pareto-optimal "
                 f"of {s['points']} points ({s['failed']} failed), knee point {s['knee']}, hypervolume "
                 f"{s['hypervolume']:.4f} (normalised, reference {self.reference} in each), {s['wall_time']:.2f} s")
+        if self.resumed:
+            head += f"; {self.resumed} points read back from its checkpoint"
         return head
 
 
@@ -173,8 +175,8 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     """The front of `objectives` (2 or 3; '-x' maximises x) over `points` epsilon values.
 
     checkpoint: a file recording each point as it is solved; `resume` continues the sweep it
-    records, `restart` discards an unfinished one (without either, an unfinished checkpoint is
-    not overwritten: an InputError says so)."""
+    records, `restart` discards it (without either, an unfinished checkpoint is not overwritten:
+    an InputError says so; a finished one of the same front is read back, not recomputed)."""
     objectives = tuple(objectives)
     if not 2 <= len(objectives) <= 3:
         raise InputError(f"objectives {list(objectives)}: a front needs 2 or 3")
@@ -244,31 +246,40 @@ def _progress(total: int, enabled: bool | None, label: str):
 
 
 class _Checkpoint:
-    """Each finished point as one fsync'ed JSON line; a first line says which front it is.
+    """Each finished point as one fsync'ed JSON line; a first line says which front it is (study
+    hash, objectives, points, trenchopt version), a last line that the sweep finished.
 
     An interrupted sweep (Ctrl-C, kill -9) loses at most the point in flight: a partial last
-    line is ignored on resume.
+    line is ignored on resume. A finished checkpoint of the same front is read back instead of
+    recomputed (``report`` and ``pareto`` share it); `restart` recomputes it anyway.
     """
 
     def __init__(self, path, study: Study, objectives, points: int, resume: bool, restart: bool):
+        from . import __version__
+
         self.path = Path(path) if path else None
         self.done: dict[int, SizingResult] = {}
         self.resumed = 0
+        self.finished = False
         if self.path is None:
             return
-        header = {"trenchopt_front": 1, "study_hash": study.hash, "objectives": list(objectives), "points": points}
+        header = {"trenchopt_front": 1, "study_hash": study.hash, "objectives": list(objectives),
+                  "points": points, "version": __version__}
         lines = self.path.read_text().splitlines() if self.path.exists() else []
+        same = bool(lines) and _loads(lines[0]) == header
         finished = bool(lines) and _loads(lines[-1]) == {"complete": True}
-        if resume and lines:
-            if _loads(lines[0]) != header:
-                raise InputError(f"--resume: {self.path} is a checkpoint of another study or front; "
-                                 "remove it or run without --resume")
+        if resume and lines and not same:
+            raise InputError(f"--resume: {self.path} is a checkpoint of another study or front; "
+                             "remove it or run without --resume")
+        if same and (resume or (finished and not restart)):
             for line in lines[1:]:
                 entry = _loads(line)
                 if entry is not None and "index" in entry:
                     self.done[entry["index"]] = SizingResult.from_dict(entry["result"])
             self.resumed = len(self.done)
-            self._rewrite(header)  # drops a partial last line
+            self.finished = finished
+            if not finished:
+                self._rewrite(header)  # drops a partial last line
             return
         if lines and not finished and not restart:
             raise InputError(f"{self.path} holds an unfinished sweep: --resume to continue it, "
@@ -290,7 +301,7 @@ class _Checkpoint:
             os.fsync(fh.fileno())
 
     def complete(self) -> None:
-        if self.path is not None:
+        if self.path is not None and not self.finished:
             self._write([{"complete": True}])
 
     def get(self, index: int) -> SizingResult | None:
