@@ -138,17 +138,16 @@ def test_design_report_carries_version_hash_date_and_solver(design_files, optimu
 
 def test_design_report_shows_the_key_numbers(design_files, optimum):
     out, _ = design_files
-    mass_t = shown("mass", optimum.outputs["mass"])  # as the report shows it, in t
-    assert math.isclose(float(mass_t), optimum.outputs["mass"] / 1000.0, rel_tol=1e-4)
+    mass_t = f"{optimum.outputs['mass'] / 1000.0:.5g}"  # in t, 5 figures (conversions written out here)
     html, md = _text(out / "design.html"), _text(out / "design.md")
     for text in (html, md):
         assert f"mass = {mass_t} t" in text
         assert "drawbar_pull" in text and "kWh/m³" in text and "PS" in text and "rpm" in text and "m³/h" in text
     # the power in kW and PS, the specific energy in MJ/m^3 and kWh/m^3
     P_T = optimum.outputs["P_T"]
-    assert f"{shown('P_T', P_T)} kW ({shown('P_T', P_T, 'PS', 4)} PS)" in html
+    assert f"{P_T / 1e3:.5g} kW ({P_T / 735.49875:.4g} PS)" in html
     E_s = optimum.outputs["E_s"]
-    assert f"{shown('E_s', E_s)} ({shown('E_s', E_s, 'kWh/m^3', 4)} kWh/m³)" in html
+    assert f"{E_s / 1e6:.5g} ({E_s / 3.6e6:.4g} kWh/m³)" in html
 
 
 def test_design_report_says_why_the_table1_machine_fails(design_files, table1):
@@ -158,9 +157,9 @@ def test_design_report_says_why_the_table1_machine_fails(design_files, table1):
     c = table1.constraint("drawbar_pull")
     o = table1.outputs
     assert math.isclose(-c.margin, o["H"] - o["D_p"], rel_tol=1e-9)
-    expect = (f"Table 1 machine fails drawbar_pull by {shown('H', -c.margin, digits=4)} kN",
-              f"the drum needs H = {shown('H', o['H'], digits=4)} kN of tractive thrust",
-              "the tracks give only D_p = C_T (W − B_T − V)", f"= {shown('D_p', o['D_p'], digits=4)} kN")
+    expect = (f"Table 1 machine fails drawbar_pull by {-c.margin / 1e3:.4g} kN",
+              f"the drum needs H = {o['H'] / 1e3:.4g} kN of tractive thrust",
+              "the tracks give only D_p = C_T (W − B_T − V)", f"= {o['D_p'] / 1e3:.4g} kN")
     md, html = _text(out / "design.md"), _text(out / "design.html")
     for e in expect:
         assert e in md and e in html, e
