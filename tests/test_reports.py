@@ -19,7 +19,6 @@ import pytest
 from trenchopt import __version__
 from trenchopt.pareto import compute_front
 from trenchopt.report.design import design_report
-from trenchopt.report.document import shown
 from trenchopt.report.files import write_report
 from trenchopt.report.html import front_html, result_html
 from trenchopt.sizing.solve import check, optimize
@@ -219,7 +218,7 @@ def test_pareto_report_has_the_points_table_and_the_knee_design(pareto_files, fr
     assert [r["knee"] for r in rows].count("True") == 1
     md = _text(out / "pareto.md")
     assert f"## Knee design (point {front.knee})" in md
-    knee_mass = shown("mass", front.knee_result.outputs["mass"])
+    knee_mass = f"{front.knee_result.outputs['mass'] / 1000.0:.5g}"  # t
     assert f"mass = {knee_mass} t" in md
     assert "### Constraints" in md and "pareto-knee-torque.png" in md
     table = md.split("*Front points (anchors first")[1].split("\n\n")[1].splitlines()
