@@ -34,11 +34,12 @@ study: $(STAMP)
 	$(VENV)/bin/trenchopt robust studies/kiost_route.toml --out out/kiost_route/robust --format html,md,pdf  # one machine for the route
 	$(VENV)/bin/trenchopt reliable studies/kiost_utv.toml --beta-target drawbar_pull=3 --beta-target drive_torque=3 --out out/kiost_utv/reliable --format html,md,pdf  # reliability-based optimum, checked by 10^6 samples
 
+# every core (pytest-xdist), each test file on one worker: its module fixtures are computed once
 test: $(STAMP) $(TSTAMP)
-	TRENCHOPT_SLOW=1 $(PY) -m pytest -q
+	TRENCHOPT_SLOW=1 $(PY) -m pytest -q -n auto --dist loadfile
 
 test-fast: $(STAMP) $(TSTAMP)
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -m "not slow" -n auto --dist loadfile
 
 bench: $(TSTAMP)
 	$(PY) studies/bench_sizing.py

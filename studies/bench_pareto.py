@@ -5,11 +5,13 @@ Not a test: one run prints wall (and CPU) times and front-quality figures on thi
 
 1. trenchopt's front of mass vs production, objectives ("mass", "-vdot"), on studies/kiost_utv.toml
    with vdot_required = 0.01245 m^3/s (the production front of sizing.md): compute_front with exact
-   integers (branch-and-bound at every point), `--points` points (50); one warm-up run (imports,
-   Ipopt's plugin), then the median of `--repeat` (3) timed runs. Target <= 5 s.
+   integers (branch-and-bound at every point), a grid of `--points` points (50, refine=0), on one
+   core (workers=1); one warm-up run (imports, Ipopt's plugin), then the median of `--repeat` (3)
+   timed runs, each point's time recorded as it is solved (compute_front's on_point).
    And the continuous-only variant: the same front with m and n fixed (study.fix) at the integers
    of optimize() on that same study (`--fix-from reference`: of the reference study at its own
-   vdot_required = 0.02 m^3/s instead). Target <= 0.5 s.
+   vdot_required = 0.02 m^3/s instead). Informative: the default front (half the points as a
+   grid, then adaptive refinement).
 2. pymoo NSGA-II (`--pop` 100, `--gens` 200, `--seed` 1) on the same problem: the study's free
    variables and bounds (R, B, m, n, U, f, mass, T_act, X1); m and n integer: every individual is
    repaired by rounding its m and n columns to the nearest integer (a Repair on those two
@@ -27,7 +29,11 @@ Not a test: one run prints wall (and CPU) times and front-quality figures on thi
    dominates (f_t <= f_N + tol in every normalised objective, tol = 1e-6) -- and the NSGA-II
    points that STRICTLY dominate a trenchopt point (f_N <= f_t + tol in all, f_N < f_t - tol in
    one), which would mean a local optimum in trenchopt's sub-problems; the speed ratio
-   t_NSGA-II / t_trenchopt. Targets: ratio >= 10 at equal or better hypervolume.
+   t_NSGA-II / t_trenchopt; and each method's hypervolume against wall time (NSGA-II's after each
+   generation, trenchopt's after each point), plotted (`--out`/hv_vs_time.png), with the time
+   trenchopt's front takes to reach NSGA-II's final hypervolume. Targets (issue 11, ratios in
+   one run): exact-integer front >= 5x faster than NSGA-II on one core; m and n fixed >= 15x;
+   NSGA-II's final hypervolume reached >= 10x sooner than NSGA-II reaches it.
    Untimed cross-check (--no-check skips it): trenchopt's exact sub-problem at each NSGA-II
    point's own production (least mass at vdot >= vdot_N), which says how far NSGA-II's points
    are from the true front between trenchopt's discrete points too.
@@ -62,9 +68,10 @@ VDOT_FLOOR = 0.01245  # m^3/s: the paper's rate, the floor of the production fro
 REFERENCE = 1.1  # hypervolume reference point, normalised, in each objective
 TOL = 1e-6  # dominance tolerance, normalised objectives
 GAP_TOL = 1e-6  # relative mass: an NSGA-II point lighter than trenchopt's exact sub-problem by more
-TARGET_FRONT = 5.0  # s, 50 points, exact integers
-TARGET_CONT = 0.5  # s, 50 points, m and n fixed
-TARGET_RATIO = 10.0
+# issue 11's targets: ratios measured in the same run (machines differ by 3x in absolute speed)
+TARGET_EXACT = 5.0  # NSGA-II's time / trenchopt's 50-point exact-integer front, one core
+TARGET_FIXED = 15.0  # NSGA-II's time / trenchopt's 50-point front with m and n fixed
+TARGET_REACH = 10.0  # NSGA-II's time / trenchopt's time to reach NSGA-II's final hypervolume
 
 fmt_s = functools.partial(fmt, ms_digits=1, micro=False)  # 12.3 ms, 1.234 s
 
@@ -99,12 +106,89 @@ def integer_repair(columns: np.ndarray):
     return RoundIntegers()
 
 
-def run_nsga2(problem, repair, pop: int, gens: int, seed: int):
+def run_nsga2(problem, repair, pop: int, gens: int, seed: int, trace: list | None = None):
+    """NSGA-II; `trace` gets (seconds since the start, population F, G) after each generation
+    (copies only: the hypervolume is computed afterwards, off the clock)."""
     from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.callback import Callback
     from pymoo.optimize import minimize
 
+    class Trace(Callback):
+        def __init__(self):
+            super().__init__()
+            self.t0 = time.perf_counter()
+
+        def notify(self, algorithm):
+            if trace is not None:
+                trace.append((time.perf_counter() - self.t0, algorithm.pop.get("F").copy(),
+                              algorithm.pop.get("G").copy()))
+
     algorithm = NSGA2(pop_size=pop, repair=repair)  # SBX(eta=15, prob=0.9), PM(eta=20): defaults
-    return minimize(problem, algorithm, ("n_gen", gens), seed=seed, verbose=False)
+    return minimize(problem, algorithm, ("n_gen", gens), seed=seed, verbose=False, callback=Trace())
+
+
+def timed_front(study, points: int, trace: list | None = None, **options):
+    """compute_front on one core (workers=1), a 50-point grid (refine=0: the targets' front);
+    `trace` gets (seconds since the start, point index) as each point is solved."""
+    t0 = time.perf_counter()
+
+    def clock(i, r):
+        if trace is not None:
+            trace.append((time.perf_counter() - t0, i))
+
+    return compute_front(study, OBJECTIVES, points, progress=False, refine=options.pop("refine", 0), workers=1,
+                         on_point=clock, **options)
+
+
+def hv_trace_trenchopt(front, trace, norm) -> list[tuple[float, float]]:
+    """(time, hypervolume of the points solved so far), on the common normalisation. With
+    refine=0 and no order, a point's index is its place in the front (anchors, then the grid)."""
+    F_all = np.array([[objective_value(r, k) for k in OBJECTIVES] if r.success else [np.inf, np.inf]
+                      for r in front.results])
+    out, done = [], []
+    for t, i in trace:
+        done.append(i)
+        F = F_all[done]
+        F = F[np.all(np.isfinite(F), axis=1)]
+        out.append((t, hv(F[non_dominated(F)], norm) if len(F) else 0.0))
+    return out
+
+
+def hv_trace_nsga2(trace, norm) -> list[tuple[float, float]]:
+    out = []
+    for t, F, G in trace:
+        feasible = np.all(G <= 0.0, axis=1)
+        Ff = F[feasible]
+        out.append((t, hv(Ff[non_dominated(Ff)], norm) if len(Ff) else 0.0))
+    return out
+
+
+def time_to_reach(curve, level: float) -> float:
+    for t, v in curve:
+        if v >= level - 1e-12:
+            return t
+    return math.inf
+
+
+def plot_traces(path: Path, curves, level: float) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
+    for label, curve in curves:
+        t, v = zip(*curve)
+        ax.step(t, v, where="post", label=label)
+    ax.axhline(level, color="0.5", lw=0.8, ls="--", label="NSGA-II's final hypervolume")
+    ax.set_xscale("log")
+    ax.set_xlabel("wall time [s] (log scale)")
+    ax.set_ylabel("hypervolume (common normalisation, reference 1.1)")
+    ax.set_title("Front quality against time, reference study (mass against production)")
+    ax.legend(loc="lower right", fontsize=8)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=200)
+    plt.close(fig)
 
 
 def final_front(res, np_problem: NumpySizing):
@@ -200,11 +284,11 @@ def main(argv=None) -> int:
     ap.add_argument("--no-check", action="store_true",
                     help="skip the exact sub-problem at each NSGA-II point's production")
     ap.add_argument("--study", type=Path, default=STUDY)
+    ap.add_argument("--out", type=Path, default=Path("out/bench"), help="where the hypervolume plot goes")
     args = ap.parse_args(argv)
     points = args.points or (25 if args.quick else 50)
     gens = args.gens or (40 if args.quick else 200)
     repeat = max(1, args.repeat or (1 if args.quick else 3))
-    scale = points / 50.0  # the targets are for 50 points; a smaller run is judged pro rata
 
     t_start = time.perf_counter()
     machine0 = Machine.now()
@@ -213,10 +297,14 @@ def main(argv=None) -> int:
     study = base.with_limits(vdot_required=VDOT_FLOOR)
     problems: list[str] = []
 
-    # -- 1. trenchopt, exact integers --------------------------------------------------------
-    compute_front(study, OBJECTIVES, points, progress=False)  # warm-up: imports, Ipopt's plugin
+    # -- 1. trenchopt, exact integers (one core) ----------------------------------------------
+    timed_front(study, points)  # warm-up: imports, Ipopt's plugin
     t_front = Timing()
-    fronts = [t_front.run(compute_front, study, OBJECTIVES, points, progress=False) for _ in range(repeat)]
+    traces: list[list] = []
+    fronts = []
+    for _ in range(repeat):
+        traces.append([])
+        fronts.append(t_front.run(timed_front, study, points, traces[-1]))
     front = fronts[-1]
     hvs = [f.hypervolume for f in fronts]
     if max(hvs) - min(hvs) > 1e-9:
@@ -231,10 +319,13 @@ def main(argv=None) -> int:
     ref = optimize(study if args.fix_from == "front" else base)
     m_ref, n_ref = int(round(ref.design["m"])), int(round(ref.design["n"]))
     cont_study = study.fix("m", m_ref).fix("n", n_ref)
-    compute_front(cont_study, OBJECTIVES, points, progress=False)  # warm-up
+    timed_front(cont_study, points)  # warm-up
     t_cont = Timing()
-    conts = [t_cont.run(compute_front, cont_study, OBJECTIVES, points, progress=False) for _ in range(repeat)]
+    conts = [t_cont.run(timed_front, cont_study, points) for _ in range(repeat)]
     cont = conts[-1]
+    # informative: the front as a study computes it by default (the grid, then adaptive refinement)
+    t_adapt = Timing()
+    adaptive = t_adapt.run(timed_front, study, points // 2, refine=points - points // 2)
     _, Fc = front_arrays(cont)
 
     # -- 2. NSGA-II ------------------------------------------------------------------------------
@@ -253,7 +344,11 @@ def main(argv=None) -> int:
         warnings.simplefilter("ignore")
         run_nsga2(pproblem, repair, args.pop, 3, args.seed)  # warm-up: pymoo's imports
         t_ga = Timing()
-        results = [t_ga.run(run_nsga2, pproblem, repair, args.pop, gens, args.seed) for _ in range(repeat)]
+        ga_traces: list[list] = []
+        results = []
+        for _ in range(repeat):
+            ga_traces.append([])
+            results.append(t_ga.run(run_nsga2, pproblem, repair, args.pop, gens, args.seed, ga_traces[-1]))
     res = results[-1]
     t_eval = Timing()
     Xpop = res.pop.get("X").astype(float)
@@ -266,6 +361,15 @@ def main(argv=None) -> int:
 
     # -- 3. indicators ---------------------------------------------------------------------------
     hv_t, hv_n, hv_c = hv(Ft, norm), hv(Fn, norm), hv(Fc, norm)
+    # time to quality: each method's hypervolume against wall time, on the same normalisation;
+    # the medians over the repeats of the time trenchopt's front takes to reach NSGA-II's final
+    # hypervolume, and of NSGA-II's own time
+    curves_t = [hv_trace_trenchopt(f, tr, norm) for f, tr in zip(fronts, traces)]
+    curves_n = [hv_trace_nsga2(tr, norm) for tr in ga_traces]
+    reach = float(np.median([time_to_reach(c, hv_n) for c in curves_t]))
+    ratio_reach = t_ga.median / reach if reach > 0 else math.inf
+    plot_traces(args.out / "hv_vs_time.png", [("trenchopt, exact integers (one core)", curves_t[-1]),
+                                               ("pymoo NSGA-II", curves_n[-1])], hv_n)
     weak, strict = dominance(Ft, Fn, norm) if len(Fn) else (np.zeros(0, bool), [])
     beats = [j for j, s in enumerate(strict) if len(s)]
     ratio = t_ga.median / t_front.median
@@ -365,21 +469,19 @@ def main(argv=None) -> int:
         problems.append(f"{len(beats)} NSGA-II points strictly dominate trenchopt front points")
     print()
 
-    quick = " (pro rata: %d points)" % points if points != 50 else ""
+    quick = f" ({points} points)" if points != 50 else ""
     ratio_cpu = t_ga.cpu_median / t_front.cpu_median
     hv_ok = hv_t >= hv_n - 1e-12
     verdict = lambda ok: "pass" if ok else "FAIL"  # noqa: E731
     targets = [  # (target, value on wall, value on CPU, pass on wall, pass on CPU)
-        (f"trenchopt front, exact integers <= {TARGET_FRONT * scale:g} s{quick}", fmt_s(t_front.median),
-         fmt_s(t_front.cpu_median), t_front.median <= TARGET_FRONT * scale,
-         t_front.cpu_median <= TARGET_FRONT * scale),
-        (f"trenchopt front, m, n fixed <= {TARGET_CONT * scale:g} s{quick}", fmt_s(t_cont.median),
-         fmt_s(t_cont.cpu_median), t_cont.median <= TARGET_CONT * scale, t_cont.cpu_median <= TARGET_CONT * scale),
-        (f"speed t_NSGA-II / t_trenchopt >= {TARGET_RATIO:g}", f"{ratio:.2f}x", f"{ratio_cpu:.2f}x",
-         ratio >= TARGET_RATIO, ratio_cpu >= TARGET_RATIO),
+        (f"exact-integer front{quick}, one core: t_NSGA-II / t_trenchopt >= {TARGET_EXACT:g}", f"{ratio:.2f}x",
+         f"{ratio_cpu:.2f}x", ratio >= TARGET_EXACT, ratio_cpu >= TARGET_EXACT),
+        (f"front with m, n fixed{quick}: t_NSGA-II / t_trenchopt >= {TARGET_FIXED:g}", f"{ratio_c:.2f}x",
+         f"{t_ga.cpu_median / t_cont.cpu_median:.2f}x", ratio_c >= TARGET_FIXED,
+         t_ga.cpu_median / t_cont.cpu_median >= TARGET_FIXED),
+        (f"to NSGA-II's final HV: t_NSGA-II / t_trenchopt(HV) >= {TARGET_REACH:g}",
+         f"{ratio_reach:.2f}x ({fmt_s(reach)})", "", ratio_reach >= TARGET_REACH, ratio_reach >= TARGET_REACH),
         ("hypervolume trenchopt >= NSGA-II", f"{hv_t:.5f} vs {hv_n:.5f}", "", hv_ok, hv_ok),
-        (f"both: >= {TARGET_RATIO:g}x faster at equal or better HV", "", "",
-         ratio >= TARGET_RATIO and hv_ok, ratio_cpu >= TARGET_RATIO and hv_ok),
     ]
     w = max(len(t[0]) for t in targets)
     print(f"{'target':<{w}}  {'wall':>20}  {'CPU':>9}  {'wall':4}  {'CPU':4}")
@@ -387,8 +489,9 @@ def main(argv=None) -> int:
     for name, v_wall, v_cpu, ok_wall, ok_cpu in targets:
         print(f"{name:<{w}}  {v_wall:>20}  {v_cpu:>9}  {verdict(ok_wall):4}  {verdict(ok_cpu):4}")
     print("pass/fail on the wall median (the target), and for reference on the CPU median")
-    print(f"(informative: t_NSGA-II / t_trenchopt continuous = {ratio_c:.2f}x wall, "
-          f"{t_ga.cpu_median / t_cont.cpu_median:.2f}x CPU)")
+    print(f"(informative: the default front, {points // 2} grid points then up to {points - points // 2} "
+          f"adaptive ones: {len(adaptive.results)} points, {fmt_s(t_adapt.median)}, hypervolume "
+          f"{hv(front_arrays(adaptive)[1], norm):.5f}; the curves: {args.out / 'hv_vs_time.png'})")
     print()
     footer(machine0, machine1, t_start, problems, detail=f"repeats {repeat} after one warm-up")
     return 0

@@ -44,6 +44,8 @@ MASS = {"mass": 1.0}
 DC_T = 1e-3  # relative parameter change between warm solves
 PERTURB = 1e-3  # warm start for the side by side: optimum + PERTURB*(ub - lb)*(+-1)
 AGREE_RTOL = 1e-6  # optima closer than this agree (the lexicographic tolerance of solve.py)
+TARGET_WARM = 3.0  # issue 11: a warm re-solve's time / its NLP callbacks' own time
+TARGET_OPT = 6.0  # issue 11: optimize(study) / one cold solve
 
 
 def rel(a: float, b: float) -> float:
@@ -66,12 +68,12 @@ def slsqp(npp: NumpySizing, z0: np.ndarray, ftol: float, maxiter: int):
 
 
 def start_at(problem: SizingProblem, z: np.ndarray, like: NLPSolution | None = None) -> NLPSolution:
-    """A start for problem.solve at decision vector z (slacks 0), with `like`'s multipliers."""
-    zall = np.concatenate([z[: problem.n_vars], np.zeros(problem.n_rows)])
-    ng = problem.n_rows + len(problem.objectives)
+    """A start for problem.solve at decision vector z, with `like`'s multipliers (or none)."""
+    z = np.asarray(z[: problem.n_vars], dtype=float)
+    ng = problem.n_rows + problem.n_ties + len(problem.objectives)
     lam_g = like.lam_g if like is not None else np.zeros(ng)
-    lam_x = like.lam_x if like is not None else np.zeros(zall.size)
-    return NLPSolution(z=zall, lam_g=lam_g, lam_x=lam_x, f=math.nan, status="start", success=True,
+    lam_x = like.lam_x[: problem.n_vars] if like is not None else np.zeros(z.size)
+    return NLPSolution(z=z, lam_g=lam_g, lam_x=lam_x, f=math.nan, status="start", success=True,
                        iterations=0, wall_time=0.0)
 
 
@@ -100,6 +102,7 @@ def main(argv=None) -> int:
     problems: list[str] = []
     cases: list[Timing] = []
     ratios: list[tuple[str, str]] = []
+    targets: list[tuple[str, float, bool]] = []  # issue 11's rows: (target, ratio, met)
 
     # the reference optimum (untimed for the table: its first call also loads Ipopt's plugin)
     t = clock()
@@ -120,25 +123,28 @@ def main(argv=None) -> int:
     state = base
     for k in range(4):  # untimed: creates the warm-start solver, settles the alternation
         state = problem.solve(MASS, fixed=fixed, params=params[(k + 1) % 2], start=state)
-    warm = Timing("1 warm continuous solve (hot start, C_T +-1e-3)", target=2e-3)
-    warm_ipopt, warm_iters, warm_fail = [], [], 0
+    warm = Timing("1 warm continuous solve (hot start, C_T +-1e-3)")
+    warm_ipopt, warm_iters, warm_fail, warm_model, warm_methods = [], [], 0, [], []
     for k in range(n_warm):
         par = params[k % 2]
         t = clock()
         sol = problem.solve(MASS, fixed=fixed, params=par, start=state)
         warm.add(*since(t))
         warm_ipopt.append(sol.wall_time)
+        warm_model.append(sol.callback_time)
+        warm_methods.append(sol.method)
         warm_iters.append(sol.iterations)
         warm_fail += not sol.success
         state = sol if sol.success else state
-    warm.note = (f"Ipopt call only {fmt(float(np.median(warm_ipopt)))}; iterations median "
-                 f"{median_int(warm_iters)} (min {min(warm_iters)}, max {max(warm_iters)})")
-    try:  # where the warm solves' time goes (CasADi's counters of the last solve)
-        stats = problem._solver(True).stats()
-        callbacks = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_"))
-        warm.note += f"; NLP callbacks {fmt(callbacks)} of the last solve's {fmt(sol.wall_time)}"
-    except Exception:  # noqa: BLE001 - private API, informative only
-        pass
+    # issue 11, row 1: the re-solve's own time against the time its NLP functions take in it
+    # (Ipopt's t_wall_nlp_* counters; Newton's evaluations of f, g, J and H), solve by solve
+    overhead = np.array(warm_ipopt) / np.maximum(np.array(warm_model), 1e-12)
+    warm.note = (f"solve call {fmt(float(np.median(warm_ipopt)))}, of which the model "
+                 f"{fmt(float(np.median(warm_model)))}; methods "
+                 f"{', '.join(f'{k} {warm_methods.count(k)}' for k in dict.fromkeys(warm_methods))}; "
+                 f"iterations median {median_int(warm_iters)}")
+    targets.append((f"warm re-solve / its NLP callbacks' time <= {TARGET_WARM:g}x",
+                    float(np.median(overhead)), float(np.median(overhead)) <= TARGET_WARM))
     if warm_fail:
         problems.append(f"warm solves: {warm_fail} of {n_warm} failed")
     cases.append(warm)
@@ -167,7 +173,7 @@ def main(argv=None) -> int:
     cases.append(solve_only)
 
     # -- 2. cold solve including the build -----------------------------------------------------
-    cold = Timing("2 cold: SizingProblem(study) + one solve", target=0.150)
+    cold = Timing("2 cold: SizingProblem(study) + one solve")
     builds, cold_mass = [], []
     for _ in range(n_cold):
         t = clock()
@@ -184,7 +190,7 @@ def main(argv=None) -> int:
     cases.append(cold)
 
     # -- 3. the exact integer optimum -------------------------------------------------------------
-    bb = Timing("3 optimize(study), branch_and_bound", target=0.5)
+    bb = Timing("3 optimize(study), branch_and_bound")
     bb_stats = []
     for _ in range(n_opt):
         t = clock()
@@ -198,6 +204,10 @@ def main(argv=None) -> int:
                f"{fmt(float(np.median([x['ipopt_time'] for x in bb_stats])))}, build "
                f"{fmt(float(np.median([x['build_time'] for x in bb_stats])))}")
     cases.append(bb)
+    # issue 11, row 2: the exact integer optimum (both stages, its build included) against one
+    # cold solve of the built problem
+    targets.append((f"optimize() / one cold solve <= {TARGET_OPT:g}x", bb.median / solve_only.median,
+                    bb.median / solve_only.median <= TARGET_OPT))
     if not args.no_enumerate:
         en = Timing("  optimize(study, method='enumerate'), once")
         t = clock()
@@ -238,9 +248,11 @@ def main(argv=None) -> int:
           f"numpy model + rows {fmt(t_model)} per evaluation; numpy vs CasADi rows {d_rows:.1e}")
 
     rng = np.random.default_rng(0)
-    signs = rng.choice([-1.0, 1.0], size=problem.n_vars)
-    z_warm = np.clip(z_opt + PERTURB * (npp.ubz - npp.lbz) * signs, npp.lbz, npp.ubz)
-    z_cold = np.clip(problem.z0, npp.lbz, npp.ubz)  # = Ipopt's default start
+    nv = len(npp.names)  # the study's variables; the NLP's exit angles follow them
+    signs = rng.choice([-1.0, 1.0], size=nv)
+    z_warm = z_opt.copy()  # the exit angles stay at the optimum's (the tie rows mend them)
+    z_warm[:nv] = np.clip(z_opt[:nv] + PERTURB * (npp.ubz - npp.lbz) * signs, npp.lbz, npp.ubz)
+    z_cold = np.clip(problem.z0[:nv], npp.lbz, npp.ubz)  # = Ipopt's default start
     details = []
     for label, z0, ipopt_starts in (
             ("cold", z_cold, [("Ipopt (default start)", None, True)]),
@@ -301,7 +313,9 @@ def main(argv=None) -> int:
         print(f"{c.name:<{w}}  {len(c.wall):>4}  {fmt(c.median):>10}  {iqr:>10}  "
               f"{fmt(c.cpu_median):>10}  {target:>9}  {c.verdict():4}  {c.verdict(True):4}  {c.note}")
     print()
-    print("pass/fail: the wall median (and, for reference, the CPU median) against the target")
+    print("targets (issue 11: ratios of medians measured in this run)")
+    for name, value, met in targets:
+        print(f"  {name:<52} {value:7.2f}x  {'pass' if met else 'FAIL'}")
     print()
     print("ratios (t_SLSQP / t_Ipopt > 1: Ipopt faster)")
     for k, v in ratios:
@@ -309,10 +323,6 @@ def main(argv=None) -> int:
     print()
     for line in details:
         print(line)
-    if max(ipopt_row, ipopt_bound) > 1e-12:
-        print(f"(Ipopt's optimum lies up to {max(ipopt_row, ipopt_bound):.0e} (scaled) outside its bounds and rows: "
-              "Ipopt relaxes bounds by bound_relax_factor = 1e-8 by default, so its mass can sit ~1e-8 "
-              "below a strictly feasible optimizer's.)")
     print("(T_act and X1 do not affect mass: at a stage-1 optimum they are wherever each solver left them.)")
     print()
     footer(machine0, machine1, t_start, problems, busy_why=" (load average near or above the CPU count)")

@@ -158,11 +158,11 @@ class NumpySizing:
         self.row_scale = np.asarray(problem.row_scale, dtype=float)
         self.params = {k: float(v) for k, v in zip(problem.param_names, problem.p0)}
         # one point, scaled as in the NLP, at `fixed`
-        nv = problem.n_vars
+        nv = len(problem.var_names)  # the study's variables (the NLP's exit angles follow them; numpy needs none)
         lbz, ubz = problem.bounds(fixed)
         self.lbz, self.ubz = lbz[:nv], ubz[:nv]
         self.free = np.flatnonzero(self.lbz < self.ubz)
-        self.base = np.clip(problem.z0, self.lbz, self.ubz)  # the fixed entries come from here
+        self.base = np.clip(problem.z0[:nv], self.lbz, self.ubz)  # the fixed entries come from here
         self.bounds = list(zip(self.lbz[self.free], self.ubz[self.free]))
         self.i_mass = problem.index("mass")
         self.n_model = 0  # model evaluations by g() (one per constraint call)
@@ -195,7 +195,7 @@ class NumpySizing:
         return z
 
     def reduce(self, z: np.ndarray) -> np.ndarray:
-        return np.asarray(z[: self.problem.n_vars])[self.free].copy()
+        return np.asarray(z[: len(self.names)])[self.free].copy()
 
     def namespace_z(self, z: np.ndarray) -> dict:
         p = self.problem
@@ -226,6 +226,6 @@ class NumpySizing:
         n = self.n_model
         row = float(max(np.max(self.g(z)), 0.0))
         self.n_model = n
-        bound = float(max(np.max(self.lbz - z[: self.problem.n_vars]),
-                          np.max(z[: self.problem.n_vars] - self.ubz), 0.0))
+        nv = len(self.names)
+        bound = float(max(np.max(self.lbz - z[:nv]), np.max(z[:nv] - self.ubz), 0.0))
         return row, bound

@@ -261,3 +261,33 @@ def test_a_front_on_a_dask_cluster_is_the_serial_front():
             Client(cluster) as client:
         clustered = compute_front(study, ("mass", "T_act"), 10, progress=False, scheduler=client)
     assert [r.to_dict()["design"] for r in clustered.results] == [r.to_dict()["design"] for r in serial.results]
+
+
+# ------------------------------------------------------------------------- the fast path is exact
+
+@pytest.mark.parametrize("objectives", [("mass", "-vdot"), ("mass", "T_act")])
+def test_the_newton_path_front_is_the_ipopt_front(monkeypatch, objectives):
+    """Warm re-solves by Newton on the active set (sizing/kkt.py) against Ipopt alone: both
+    reference fronts, point by point, the same mass to 1e-6 relative (measured: 6.5e-7 at the
+    ill-conditioned maximum-production anchor, about 1e-8 elsewhere)."""
+    from trenchopt import pareto
+    from trenchopt.sizing.problem import NEWTON_STATUS, SizingProblem
+
+    study = _reference_front_study(objectives)
+    fast = compute_front(study, objectives, 12, progress=False, refine=0)
+    pareto._PROBLEMS.clear()
+    monkeypatch.setattr(pareto, "SizingProblem", lambda *a, **k: SizingProblem(*a, newton=False, **k))
+    slow = compute_front(study, objectives, 12, progress=False, refine=0)
+    pareto._PROBLEMS.clear()
+    assert len(fast.results) == len(slow.results) == 14  # two anchors, twelve grid points
+    for a, b in zip(fast.eps, slow.eps):  # the grid between the anchors, which agree to 1e-6
+        assert a.keys() == b.keys() and all(a[k] == pytest.approx(b[k], rel=1e-6) for k in a)
+    newton = sum(r.solver["statuses"].get(NEWTON_STATUS, 0) for r in fast.results)
+    assert newton >= len(fast.results) // 2  # the fast path did take most points
+    assert not any(NEWTON_STATUS in r.solver["statuses"] for r in slow.results)
+    for a, b, eps in zip(fast.results, slow.results, fast.eps):
+        assert a.success and b.success
+        # where the least mass is set by a floor (ballast, the carrier), several (m, n) tie: the
+        # front is a set of objective values, each point within its epsilon
+        assert all(a.objective_values[k] <= v + 1e-7 * abs(v) for k, v in eps.items())
+        assert a.objective_values["mass"] == pytest.approx(b.objective_values["mass"], rel=1e-6)

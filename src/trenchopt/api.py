@@ -88,15 +88,17 @@ def front_spec(study: Study, which: int | FrontSpec | Sequence[str] = 0) -> Fron
 
 def front(study: Study | str | os.PathLike, which: int | FrontSpec | Sequence[str] = 0, *,
           points: int | None = None, method: str = "branch_and_bound", checkpoint=None, resume: bool = False,
-          restart: bool = False, progress: bool | None = None, order=None):
+          restart: bool = False, progress: bool | None = None, order=None, workers: int | None = 1,
+          scheduler=None):
     """A Pareto front (a Front) of the study: `which` is the index of one of its
     ``[[pareto.front]]`` (default the first), a FrontSpec, or a list of 2 or 3 objectives; the
     front's own limits are applied and its points taken unless `points` is given. This is what
-    ``trenchopt pareto`` computes (checkpoint, resume and restart as there)."""
+    ``trenchopt pareto`` computes (checkpoint, resume and restart as there; workers and
+    scheduler as in compute_front: the same front on a pool or a Dask cluster)."""
     from .pareto import compute_front
 
     s = study_of(study)
     spec = front_spec(s, which)
     return compute_front(s.with_limits(**spec.limits) if spec.limits else s, spec.objectives,
                          points or spec.points, checkpoint=checkpoint, resume=resume, restart=restart,
-                         progress=progress, method=method, order=order)
+                         progress=progress, method=method, order=order, workers=workers, scheduler=scheduler)

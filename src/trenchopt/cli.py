@@ -199,6 +199,9 @@ def _formats(text: str) -> tuple[str, ...]:
     return chosen
 
 
+_SCHEDULER = click.option("--scheduler", metavar="ADDRESS", default=None,
+                          help="Run on a Dask distributed scheduler instead, e.g. tcp://10.0.0.5:8786 "
+                               "(its workers need trenchopt installed).")
 _RESUME = click.option("--resume", is_flag=True, help="Continue an interrupted sweep from its checkpoint.")
 _RESTART = click.option("--restart", is_flag=True, help="Discard an interrupted sweep's checkpoint and start over.")
 
@@ -220,7 +223,11 @@ def _holding(out: str):
 @_FORMATS
 @_METHOD
 @click.option("--progress/--no-progress", default=None, help="Progress bar (default: on a terminal only).")
-def pareto(study, out, resume, restart, points, formats, method, progress):
+@click.option("--workers", type=click.IntRange(1, None), default=1, show_default=True,
+              help="Local worker processes for the sweep's segments (the front is the same for any number; "
+                   "a pool pays off on fronts of a few hundred points or slow studies).")
+@_SCHEDULER
+def pareto(study, out, resume, restart, points, formats, method, progress, workers, scheduler):
     """The study's Pareto fronts: data (CSV, JSON) and the Pareto report in every format."""
     from pathlib import Path
 
@@ -243,7 +250,8 @@ def pareto(study, out, resume, restart, points, formats, method, progress):
             name = front_name(spec.objectives)
             target = Path(out) / name
             front = compute(s, spec, points=points, checkpoint=target / "checkpoint.jsonl", resume=resume,
-                            restart=restart, progress=progress, method=method)
+                            restart=restart, progress=progress, method=method, workers=workers,
+                            scheduler=scheduler)
             check_interrupted()
             write_report(front, target, formats=chosen)
             click.echo(f"{front}\n  -> {target}/")
@@ -475,9 +483,6 @@ def _exit_status(result) -> int:
 # -- scenarios: batch and operating envelope ---------------------------------------------------
 _WORKERS = click.option("--workers", type=click.IntRange(1, None), default=None,
                         help="Local worker processes (default: every core; 1: in this process).")
-_SCHEDULER = click.option("--scheduler", metavar="ADDRESS", default=None,
-                          help="Run on a Dask distributed scheduler instead, e.g. tcp://10.0.0.5:8786 "
-                               "(its workers need trenchopt installed).")
 _SCENARIOS = click.option("--scenarios", "scenario_file", metavar="FILE.csv", default=None,
                           help="Scenarios from a CSV file (name, share or length, overrides), "
                                "in place of the study's [[scenario]] tables.")

@@ -66,6 +66,7 @@ class ActiveSetNewton:
         self._buffer.set_res(0, memoryview(self._out))
         self._n_p = p.shape[0]
         self.eval_time = 0.0  # seconds spent evaluating the NLP's functions, in all solves
+        self._kept: dict[bytes, tuple] = {}  # active set -> its independent part (_independent)
 
     def _eval(self, z, p, lam):
         n, m = self.n, self.m
@@ -135,8 +136,20 @@ class ActiveSetNewton:
                 bounds[index] = side
         return None
 
+    def _independent(self, J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx) -> None:
+        """_dependence_removed, remembered by active set: a degeneracy of the model's structure
+        (trench_width and B's own bound) recurs at every solve. Safe to reuse: a constraint let go
+        that the point then violates comes back through the verification."""
+        key = rows.tobytes() + bounds.tobytes()
+        known = self._kept.get(key)
+        if known is None:
+            self._dependence_removed(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx)
+            self._kept[key] = (rows.copy(), bounds.copy())
+        else:
+            rows[:], bounds[:] = known
+
     @staticmethod
-    def _independent(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx) -> None:
+    def _dependence_removed(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx) -> None:
         """Make the active constraints' normals linearly independent (in place): a degenerate
         start, e.g. trench_width active while B sits on its own lower bound at the same value,
         keeps the equalities, then rows, then variable bounds, each by the size of its
@@ -219,6 +232,12 @@ class ActiveSetNewton:
         previous = np.inf
         for its in range(MAX_NEWTON + 1):
             f, g, J, grad, H = self._eval(z, p, lam)
+            if its == 0:
+                # a free variable that nothing active, no curvature and no gradient touches (T_act
+                # and X1 while mass is minimised) makes the system singular: it keeps its value
+                # in the step (the verification still checks every row at the point)
+                touched = (np.any(H != 0.0, axis=0) | (grad != 0.0) | np.any(J[act] != 0.0, axis=0))
+                free = free & touched
             JA = J[act][:, free]
             r_d = grad[free] + J[act][:, free].T @ lam[act]
             r_p = g[act] - target[act]
@@ -245,7 +264,12 @@ class ActiveSetNewton:
                 if not np.all(np.isfinite(step)) or np.max(np.abs(K @ step - rhs)) > 1e-9 * max(1.0, np.max(np.abs(rhs))):
                     raise np.linalg.LinAlgError
             except np.linalg.LinAlgError:
-                step = np.linalg.lstsq(K, rhs, rcond=1e-12)[0]
+                if not (np.all(np.isfinite(K)) and np.all(np.isfinite(rhs))):
+                    return None  # outside the model's domain: Ipopt's business
+                try:
+                    step = np.linalg.lstsq(K, rhs, rcond=1e-12)[0]
+                except np.linalg.LinAlgError:
+                    return None
             if not np.all(np.isfinite(step)):
                 return None
             z = z.copy()
