@@ -140,6 +140,22 @@ def timed_front(study, points: int, trace: list | None = None, **options):
                          on_point=clock, **options)
 
 
+def coarse_to_fine(n: int) -> list[int]:
+    """The sweep points 0 .. n-1 by bisection: both ends, the middle, the quarters, ... (each
+    solved from the nearest point solved before it: the same front, point for point, whose
+    hypervolume grows fastest)."""
+    order, level = [0, n - 1], 1
+    while len(order) < n:
+        level *= 2
+        for k in range(1, level, 2):
+            i = round(k * (n - 1) / level)
+            if i not in order:
+                order.append(i)
+        if level > 2 * n:
+            order += [i for i in range(n) if i not in order]
+    return order
+
+
 def hv_trace_trenchopt(front, trace, norm) -> list[tuple[float, float]]:
     """(time, hypervolume of the points solved so far), on the common normalisation. With
     refine=0 and no order, a point's index is its place in the front (anchors, then the grid)."""
@@ -306,6 +322,13 @@ def main(argv=None) -> int:
         traces.append([])
         fronts.append(t_front.run(timed_front, study, points, traces[-1]))
     front = fronts[-1]
+    # the same front, coarse to fine (compute_front's order=): for the time to quality
+    t_coarse = Timing()
+    coarse_traces: list[list] = []
+    coarse = []
+    for _ in range(repeat):
+        coarse_traces.append([])
+        coarse.append(t_coarse.run(timed_front, study, points, coarse_traces[-1], order=coarse_to_fine(points)))
     hvs = [f.hypervolume for f in fronts]
     if max(hvs) - min(hvs) > 1e-9:
         problems.append(f"trenchopt's front is not repeatable: hypervolume {min(hvs):.6f} .. {max(hvs):.6f}")
@@ -365,10 +388,17 @@ def main(argv=None) -> int:
     # the medians over the repeats of the time trenchopt's front takes to reach NSGA-II's final
     # hypervolume, and of NSGA-II's own time
     curves_t = [hv_trace_trenchopt(f, tr, norm) for f, tr in zip(fronts, traces)]
+    curves_c = [hv_trace_trenchopt(f, tr, norm) for f, tr in zip(coarse, coarse_traces)]
     curves_n = [hv_trace_nsga2(tr, norm) for tr in ga_traces]
-    reach = float(np.median([time_to_reach(c, hv_n) for c in curves_t]))
+    reach_walk = float(np.median([time_to_reach(c, hv_n) for c in curves_t]))
+    reach = float(np.median([time_to_reach(c, hv_n) for c in curves_c]))
     ratio_reach = t_ga.median / reach if reach > 0 else math.inf
-    plot_traces(args.out / "hv_vs_time.png", [("trenchopt, exact integers (one core)", curves_t[-1]),
+    same = max(abs(a.objective_values["mass"] - b.objective_values["mass"]) / b.objective_values["mass"]
+               for a, b in zip(coarse[-1].results, front.results))
+    if same > 1e-6:
+        problems.append(f"the coarse-to-fine front differs from the walked one by {same:.1e} in mass")
+    plot_traces(args.out / "hv_vs_time.png", [("trenchopt, exact integers, along the front", curves_t[-1]),
+                                               ("trenchopt, exact integers, coarse to fine", curves_c[-1]),
                                                ("pymoo NSGA-II", curves_n[-1])], hv_n)
     weak, strict = dominance(Ft, Fn, norm) if len(Fn) else (np.zeros(0, bool), [])
     beats = [j for j, s in enumerate(strict) if len(s)]
@@ -479,7 +509,7 @@ def main(argv=None) -> int:
         (f"front with m, n fixed{quick}: t_NSGA-II / t_trenchopt >= {TARGET_FIXED:g}", f"{ratio_c:.2f}x",
          f"{t_ga.cpu_median / t_cont.cpu_median:.2f}x", ratio_c >= TARGET_FIXED,
          t_ga.cpu_median / t_cont.cpu_median >= TARGET_FIXED),
-        (f"to NSGA-II's final HV: t_NSGA-II / t_trenchopt(HV) >= {TARGET_REACH:g}",
+        (f"to NSGA-II's final HV (coarse to fine): t_NSGA-II / t_trenchopt(HV) >= {TARGET_REACH:g}",
          f"{ratio_reach:.2f}x ({fmt_s(reach)})", "", ratio_reach >= TARGET_REACH, ratio_reach >= TARGET_REACH),
         ("hypervolume trenchopt >= NSGA-II", f"{hv_t:.5f} vs {hv_n:.5f}", "", hv_ok, hv_ok),
     ]
@@ -489,6 +519,9 @@ def main(argv=None) -> int:
     for name, v_wall, v_cpu, ok_wall, ok_cpu in targets:
         print(f"{name:<{w}}  {v_wall:>20}  {v_cpu:>9}  {verdict(ok_wall):4}  {verdict(ok_cpu):4}")
     print("pass/fail on the wall median (the target), and for reference on the CPU median")
+    print(f"(time to NSGA-II's final hypervolume: coarse to fine {fmt_s(reach)} (whole front "
+          f"{fmt_s(t_coarse.median)}, the walked front's points to 1e-6 in mass: largest difference "
+          f"{same:.1e}); walking along the front {fmt_s(reach_walk)})")
     print(f"(informative: the default front, {points // 2} grid points then up to {points - points // 2} "
           f"adaptive ones: {len(adaptive.results)} points, {fmt_s(t_adapt.median)}, hypervolume "
           f"{hv(front_arrays(adaptive)[1], norm):.5f}; the curves: {args.out / 'hv_vs_time.png'})")
