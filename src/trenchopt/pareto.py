@@ -15,7 +15,6 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -31,7 +30,7 @@ DEGENERATE_SPAN = 0.02  # an objective that changes less than this (relative) al
 from .sizing.problem import NLPSolution, SizingProblem
 from .sizing.result import SizingResult
 from .sizing.solve import solve_lexicographic
-from .storage.journal import Journal, JournalError
+from .storage.checkpoint import Checkpoint, EntryError
 from .study import Study
 
 
@@ -264,12 +263,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
             solutions[i] = sol
         if on_point is not None:
             on_point(i, r)
-    failed = [k for k in range(n_anchor) if not results[k].success]
-    if failed:
-        r = results[failed[0]]
-        error = InfeasibleError if r.status == "infeasible" else SolverError
-        raise error(f"front {list(objectives)}: the anchor optimum of {objectives[failed[0]]} is {r.status} "
-                    f"({'; '.join(r.notes)}); the study has no front")
+    check_anchors([results[k] for k in range(n_anchor)], objectives)
     grid = _grid([results[k] for k in range(n_anchor)], objectives, points)
     epss: dict[int, dict] = {n_anchor + j: e for j, e in enumerate(grid)}
     kinds = {i: "anchor" for i in range(n_anchor)}
@@ -330,6 +324,19 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
 
 SEGMENT = 8  # sweep points walked in a row: the unit of parallel work (fixed, so the starts do not depend on workers)
 _PROBLEMS: dict = {}  # (study hash, objectives) -> SizingProblem: built once per process
+
+
+def check_anchors(anchors: Sequence, objectives: Sequence[str], of: str = "the study") -> None:
+    """An InfeasibleError (or SolverError) if an anchor optimum failed: then there is no front."""
+    failed = [k for k, r in enumerate(anchors) if not r.success]
+    if failed:
+        r = anchors[failed[0]]
+        error = InfeasibleError if r.status == "infeasible" else SolverError
+        # a route's diagnosis is its lines; a study's is its Relaxations, which its notes word
+        why = "; ".join((*(d for d in getattr(r, "diagnosis", ()) if isinstance(d, str)), *r.notes))
+        where = "" if of == "the study" else f" of {of.removeprefix('the ')}"
+        raise error(f"front {list(objectives)}{where}: the anchor optimum of {objectives[failed[0]]} is "
+                    f"{r.status} ({why}); {of} has no front")
 
 
 def _front_problem(study: Study, objectives: tuple[str, ...]) -> SizingProblem:
@@ -452,111 +459,56 @@ def _progress(total: int, enabled: bool | None, label: str):
 
 
 class _Checkpoint:
-    """Each finished point as one fsync'ed JSON line (``storage.journal``); a first line says
-    which front it is (study hash, objectives, points, trenchopt version), a last line that the
-    sweep finished.
-
-    An interrupted sweep (Ctrl-C, kill -9) loses at most the point in flight: a line counts once
-    its newline is written, so a last line cut short is ignored on resume, and a file cut inside
-    its first line is a sweep that never started (it starts afresh, with or without --resume:
-    no point was recorded). Every point read back is checked: a result of this study (its study
-    hash is the header's), whole (``SizingResult.from_dict``), recorded once; a line that is not
-    is a one-line InputError naming the file and the line, because only the last line can be a
-    write cut short: a broken complete line was changed by something else, and the rest of the
-    file cannot be trusted either. A finished checkpoint of the same front is read back instead
-    of recomputed (``report`` and ``pareto`` share it); `restart` recomputes it anyway. Every
-    refusal names the one flag that gets past it, so no two messages send the user in a loop.
+    """A front's record (``storage.checkpoint``): a header that says which front it is (study
+    hash, objectives, points, refinement, trenchopt version), then each finished point as one
+    line with its result and its final NLP solution (multipliers too: a resumed sweep starts
+    every later point exactly as the uninterrupted one did). Every point read back is checked:
+    a result of this study (its study hash is the header's), whole (``SizingResult.from_dict``),
+    its NLP solution numbers, recorded once. ``report`` and ``pareto`` share a finished one.
     """
 
     def __init__(self, path, study: Study, objectives, points: int, resume: bool, restart: bool,
                  refine: tuple = (0, REFINE_RESOLUTION)):
         from . import __version__
 
-        if resume and restart:
-            raise InputError("--resume and --restart: give one (continue the sweep, or discard it)")
-        self.path = Path(path) if path else None
-        self.done: dict[int, SizingResult] = {}
-        self.solutions: dict[int, NLPSolution] = {}
-        self.resumed = 0
-        self.finished = False
-        if self.path is None:
-            return
-        self.journal = Journal(self.path)
         self.header = {"trenchopt_front": 1, "study_hash": study.hash, "objectives": list(objectives),
                        "points": points, "refine": list(refine), "version": __version__}
-        try:
-            lines = [] if restart else self.journal.read()
-        except JournalError as err:
-            raise InputError(f"{err}; --restart to discard the checkpoint") from None
-        if not lines:  # none, discarded, or cut inside the header: nothing recorded
-            self.journal.rewrite([self.header])
-            return
-        (_, first), rest = lines[0], lines[1:]
-        if not (isinstance(first, dict) and "trenchopt_front" in first):
-            raise InputError(f"{self.path}: not a trenchopt front checkpoint (line 1 is not its header); "
-                             "--restart to replace it")
-        finished = bool(rest) and rest[-1][1] == {"complete": True}
-        if first != self.header:
-            if finished and not resume:  # a finished record of another front: this run replaces it
-                self.journal.rewrite([self.header])
-                return
-            raise InputError(f"{self.path} records {'a' if finished else 'an unfinished'} sweep of another study "
-                             f"or front ({_describe(first)}; this run: {_describe(self.header)}); "
-                             "--restart to discard it")
-        if not finished and not resume:
-            raise InputError(f"{self.path} holds an unfinished sweep of this front ({len(rest)} points): "
-                             "--resume to continue it, --restart to discard it")
-        entries = self._points(rest[:-1] if finished else rest)
-        self.resumed = len(self.done)
-        self.finished = finished
-        if not finished:
-            self.journal.rewrite([self.header, *entries])  # drops a last line cut short
+        self._record = Checkpoint(path if path else None, self.header, kind="trenchopt_front", run="sweep",
+                                  others="another study or front", entry=self._point, resume=resume,
+                                  restart=restart, item="point")
+        self.resumed = self._record.resumed
 
-    def _points(self, lines) -> list[dict]:
-        """The recorded points, checked; returns their entries in file order."""
+    def _point(self, entry) -> tuple[int, tuple[SizingResult, NLPSolution | None]]:
         from .sizing.result_schema import VERSION_KEY, ResultError
 
-        entries = []
-        for number, entry in lines:
-            where = f"{self.path} line {number}"
-            if not (isinstance(entry, dict) and {"index", "result"} <= set(entry) <= _ENTRY_KEYS
-                    and isinstance(entry["result"], dict)):
-                raise InputError(f"{where}: not a point of a front (expected index, kind, eps, result); "
-                                 "--restart to discard the checkpoint")
-            index = entry["index"]
-            if not isinstance(index, int) or isinstance(index, bool) or index < 0:
-                raise InputError(f"{where}: index {index!r} is not a point number; --restart to discard the checkpoint")
-            if index in self.done:
-                raise InputError(f"{where}: point {index} recorded twice; --restart to discard the checkpoint")
-            if not _whole_solution(entry.get("nlp")):
-                raise InputError(f"{where}: its NLP solution (nlp) is not numbers where numbers belong; "
-                                 "--restart to discard the checkpoint")
-            try:
-                result = SizingResult.from_dict({VERSION_KEY: self.header["version"], **entry["result"]})
-            except ResultError as err:
-                raise InputError(f"{where}: result {err}; --restart to discard the checkpoint") from None
-            if result.study_hash != self.header["study_hash"]:
-                raise InputError(f"{where}: a point of another study (hash {result.study_hash}) in the checkpoint "
-                                 f"of study {self.header['study_hash']}; --restart to discard it")
-            self.done[index] = result
-            if entry.get("nlp"):
-                self.solutions[index] = _solution_from(entry["nlp"])
-            entries.append(entry)
-        return entries
+        if not (isinstance(entry, dict) and {"index", "result"} <= set(entry) <= _ENTRY_KEYS
+                and isinstance(entry["result"], dict)):
+            raise EntryError("not a point of a front (expected index, kind, eps, result)")
+        index = entry["index"]
+        if not isinstance(index, int) or isinstance(index, bool) or index < 0:
+            raise EntryError(f"index {index!r} is not a point number")
+        if not _whole_solution(entry.get("nlp")):
+            raise EntryError("its NLP solution (nlp) is not numbers where numbers belong")
+        try:
+            result = SizingResult.from_dict({VERSION_KEY: self.header["version"], **entry["result"]})
+        except ResultError as err:
+            raise EntryError(f"result {err}") from None
+        if result.study_hash != self.header["study_hash"]:
+            raise EntryError(f"a point of another study (hash {result.study_hash}) in the checkpoint "
+                             f"of study {self.header['study_hash']}")
+        return index, (result, _solution_from(entry["nlp"]) if entry.get("nlp") else None)
 
     def complete(self) -> None:
-        if self.path is not None and not self.finished:
-            self.journal.append({"complete": True})
+        self._record.complete()
 
     def get(self, index: int) -> tuple[SizingResult | None, NLPSolution | None]:
         """A finished point read back: its result and its final NLP solution (or Nones)."""
-        return self.done.get(index), self.solutions.get(index)
+        return self._record.get(index) or (None, None)
 
     def put(self, index: int, kind: str, eps: dict, result: SizingResult, solution: NLPSolution | None) -> None:
         check_interrupted()  # a Ctrl-C that CasADi swallowed records nothing
-        if self.path is not None:
-            self.journal.append({"index": index, "kind": kind, "eps": eps, "result": result.to_dict(),
-                                 "nlp": _solution_data(solution)})
+        self._record.put({"index": index, "kind": kind, "eps": eps, "result": result.to_dict(),
+                          "nlp": _solution_data(solution)})
 
 
 def _solution_data(sol: NLPSolution | None) -> dict | None:
@@ -589,10 +541,3 @@ def _whole_solution(nlp) -> bool:
                                           for k in ("z", "lam_g", "lam_x"))
             and number(nlp.get("f")) and isinstance(nlp.get("status"), str) and isinstance(nlp.get("success"), bool)
             and isinstance(nlp.get("iterations"), int))
-
-
-def _describe(header) -> str:
-    if not isinstance(header, dict):
-        return "no header"
-    return (f"study hash {header.get('study_hash')}, objectives {header.get('objectives')}, "
-            f"{header.get('points')} points, trenchopt {header.get('version')}")

@@ -23,8 +23,8 @@ import time
 from collections.abc import Sequence
 
 from .batch import size_scenarios
-from .errors import InfeasibleError, InputError, SolverError
-from .pareto import Front, _anchor_order, _grid, _progress
+from .errors import InputError
+from .pareto import Front, _anchor_order, _grid, _progress, check_anchors
 from .sizing.problem import ROUTE_TIME
 from .sizing.robust import RobustResult, robust_objectives, robust_optimize, robust_problem, solve_route
 from .study import FrontSpec, Study
@@ -101,12 +101,7 @@ def route_front(study: Study, objectives: Sequence[str], points: int | None = No
                                       start=solutions.get(i - 1), polish=ties)
         if sol is not None:
             solutions[i] = sol
-    failed = [k for k in range(n_anchor) if not results[k].success]
-    if failed:
-        r = results[failed[0]]
-        error = InfeasibleError if r.status == "infeasible" else SolverError
-        raise error(f"front {list(objectives)} of the route: the anchor optimum of {objectives[failed[0]]} is "
-                    f"{r.status} ({'; '.join((*r.diagnosis, *r.notes))}); the route has no front")
+    check_anchors([results[k] for k in range(n_anchor)], objectives, of="the route")
     grid = _grid([results[k] for k in range(n_anchor)], objectives, points)
     others = [solutions[k] for k in range(1, n_anchor) if k in solutions]
     bar = _progress(len(grid), progress, "route: " + " vs ".join(objectives))

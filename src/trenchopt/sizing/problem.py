@@ -344,13 +344,16 @@ class SizingProblem:
 
     def solve(self, weights: Mapping[str, float], *, fixed=None, box=None, eps: Mapping[str, float] | None = None,
               params: np.ndarray | None = None, start: NLPSolution | None = None,
-              elastic: bool | Sequence[int] = False, hot: bool = True) -> NLPSolution:
+              elastic: bool | Sequence[int] = False, hot: bool = True, sliver: bool = False) -> NLPSolution:
         """Minimise sum(weights[k]*J_k/scale_k) subject to the rows and J_k <= eps[k].
 
         elastic: minimise instead the sum of the scaled violations of the rows (all, or the rows
         listed: the least relaxation that makes the study feasible). start: a previous solution
         to start from; hot also reuses its multipliers with Ipopt's warm-start settings (for a
-        nearby problem)."""
+        nearby problem). sliver: the start is the optimum of the stage before, held by an
+        epsilon bound a hair above it (a lexicographic polish): where Newton cannot take the
+        new objective, Ipopt keeps the warm-start settings (about 10 iterations instead of 30 in
+        the thin feasible set)."""
         p = self.p0 if params is None else params
         lbz, ubz = self.bounds(fixed, box, p)
         is_elastic = elastic is not False
@@ -382,8 +385,9 @@ class SizingProblem:
                                    time.perf_counter() - t0, method="newton",
                                    callback_time=self._newton.eval_time - evaluated)
             # the active set changed beyond what Newton mends: Ipopt from the point alone, with
-            # its default barrier (measured twice as fast here as a start with the multipliers)
-            warm = False
+            # its default barrier (measured 1.5 times as fast here as a start with the
+            # multipliers), except in a sliver (1.8 times slower there)
+            warm = sliver
         if warm:
             args.update(lam_g0=start.lam_g, lam_x0=start.lam_x)
         solver = self._solver(warm, is_elastic)

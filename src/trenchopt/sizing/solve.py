@@ -94,7 +94,7 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
                      "the result is the previous stage's optimum")
     final, integers = final_stage.solution, final_stage.integers
     for name in polish:
-        polished = problem.solve({name: 1.0}, fixed=integers, eps=bounds, start=final)
+        polished = problem.solve({name: 1.0}, fixed=integers, eps=bounds, start=final, sliver=True)
         solver["solves"] += 1
         if polished.success:
             final = polished

@@ -44,11 +44,13 @@ class Checkpoint:
     `kind`: the header's key that marks a checkpoint of this kind; `run`: what the run is called
     in messages ("batch", "sweep"); `others`: what another run differs in ("another study or
     scenario set"). `entry(data)` checks one recorded entry and returns (index, value), raising
-    :class:`EntryError` if it is not an entry of this run.
+    :class:`EntryError` if it is not an entry of this run; `item`: what an entry is called in
+    messages ("entry", "point").
     """
 
     def __init__(self, path: str | os.PathLike[str] | None, header: Mapping[str, Any], *, kind: str, run: str,
-                 others: str, entry: Callable[[Any], tuple[int, Any]], resume: bool = False, restart: bool = False):
+                 others: str, entry: Callable[[Any], tuple[int, Any]], resume: bool = False, restart: bool = False,
+                 item: str = "entry"):
         if resume and restart:
             raise InputError("--resume and --restart: give one (continue the run, or discard its checkpoint)")
         self.path = Path(path) if path is not None else None
@@ -88,7 +90,7 @@ class Checkpoint:
             except EntryError as err:
                 raise InputError(f"{where}: {err}; {RESTART}") from None
             if index in self.done:
-                raise InputError(f"{where}: entry {index} recorded twice; {RESTART}")
+                raise InputError(f"{where}: {item} {index} recorded twice; {RESTART}")
             self.done[index] = value
         self.resumed = len(self.done)
         self.finished = finished
