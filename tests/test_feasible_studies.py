@@ -39,6 +39,20 @@ def test_slot_milling_optimum_equals_brute_force(seed):
     assert all(c.rel_margin >= -1e-6 for c in result.constraints)
 
 
+# members whose optimum lies only in the basin of the small drums: from the cold start (and from
+# every node below a root in the other basin) branch-and-bound found 16.97 t and 34.54 t
+SMALL_DRUM_BASIN = [(20, 10, 5), (30, 8, 8)]
+
+
+@pytest.mark.parametrize("seed, m_max, n_max", SMALL_DRUM_BASIN)
+def test_an_optimum_in_the_other_basin_equals_brute_force(seed, m_max, n_max):
+    study = member(seed, m_max=m_max, n_max=n_max)
+    result = optimize(study)
+    reference = brute_force(study)
+    assert result.status == "optimal", result.notes
+    assert result.objective_values["mass"] == pytest.approx(reference.value, rel=2e-6)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", range(12))
 def test_random_family_member_equals_brute_force(seed):

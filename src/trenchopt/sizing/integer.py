@@ -25,6 +25,7 @@ import numpy as np
 from .problem import NLPSolution, SizingProblem
 
 INTEGRAL = 1e-6  # a relaxed value this close to an integer is that integer
+R_REGIONS = 4  # intervals of the drum radius (log-spaced) whose roots branch-and-bound also searches
 INFEASIBLE = "Infeasible_Problem_Detected"
 
 
@@ -130,6 +131,26 @@ def enumerate_integers(problem: SizingProblem, weights: Mapping[str, float], eps
     return result
 
 
+def root_starts(problem: SizingProblem, start: NLPSolution | None,
+                extra_starts: Sequence[NLPSolution] = ()) -> list[tuple[NLPSolution | None, dict]]:
+    """Where the root of a search is solved from, each with its region of the drum radius (a
+    box on R, or {} for the whole range): the given start, a front's other anchors and the
+    study's cold start on the whole range, then the cold start in each of R_REGIONS log-spaced
+    intervals of R. The physics has more than one basin in R (two on the reference study, R
+    near 0.17 m and 0.25 m) and a start can land in the worse one at the root and in every node
+    below it: in the random family (studies/random_family.py), branch-and-bound without the
+    regions missed 3 of 120 optima by up to 2 % (16.97 t against 16.75 t), each in the basin
+    of the small drums. A region's tree keeps its R interval, so its relaxations stay in its
+    basin; the optimum is the best over the regions."""
+    starts: list[tuple[NLPSolution | None, dict]] = [(s, {}) for s in
+                                                     [start, *extra_starts, *([None] if start is not None else [])]]
+    var = problem.study.variables.get("R")
+    if var is not None and var.upper > var.lower > 0:
+        edges = var.lower * (var.upper / var.lower) ** (np.arange(R_REGIONS + 1) / R_REGIONS)
+        starts += [(None, {"R": (float(lo), float(hi))}) for lo, hi in zip(edges, edges[1:])]
+    return starts
+
+
 def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=None, elastic=False,
                      start: NLPSolution | None = None, extra_starts: Sequence[NLPSolution] = (),
                      incumbent: Mapping[str, int] | None = None) -> IntegerOptimum:
@@ -138,9 +159,9 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     A node is pruned when its relaxation is infeasible or no better than the incumbent; the
     relaxation bounds its subtree where Ipopt finds the relaxation's global optimum, which the
     tests check against enumeration. Children start from their parent's solution; the root is
-    solved from `start`, from `extra_starts` (a front's anchors) and from the study's cold
-    start, and the best kept, so that a warm start carried along a front cannot hold the
-    search in a basin that is no longer the best. `incumbent`: an integer choice solved first
+    solved from every one of ``root_starts`` (the given start, a front's anchors, the cold
+    start, drums across the radius range), so that neither the cold start nor a warm start
+    carried along a front holds the search in a basin that is not the best. `incumbent`: an integer choice solved first
     (a front's previous point, from `start` and from the root's solution), whose value prunes
     from the start. A node whose solve fails
     from every start (not as infeasible) is split without a bound, down to its integer
@@ -148,8 +169,13 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     """
     names = integer_names(problem)
     result = IntegerOptimum(None, {})
-    if not names:
-        sol = solve_node(problem, result, start, thorough=True, weights=weights, eps=eps, elastic=elastic)
+    if not names:  # one continuous problem: the best of its basins
+        sol = None
+        for k, (other, region) in enumerate(root_starts(problem, start, extra_starts)):
+            alt = solve_node(problem, result, other, thorough=k == 0, weights=weights, box=region or None, eps=eps,
+                             elastic=elastic)
+            if sol is None or (alt.success and (not sol.success or alt.f < sol.f - _tie(sol.f))):
+                sol = alt
         result.nodes = 1
         result.solution = sol if sol.success else None
         if not sol.success and sol.status != INFEASIBLE:
@@ -163,29 +189,30 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     # a start carried along a front must not hold the search in a basin that is no longer the
     # best, and the integer optimum may lie in a basin whose relaxation is not the lowest
     kw = dict(weights=weights, box=root, eps=eps, elastic=elastic)
-    basins: list[NLPSolution] = []
+    basins: list[tuple[NLPSolution, dict]] = []  # (root solution, its region of R)
     failure = None
-    for k, other in enumerate([start, *extra_starts, *([None] if start is not None else [])]):
-        sol = solve_node(problem, result, other, thorough=k == 0, **kw)
+    for k, (other, region) in enumerate(root_starts(problem, start, extra_starts)):
+        sol = solve_node(problem, result, other, thorough=k == 0, **{**kw, "box": {**root, **region}})
         if not sol.success:
             failure = failure if failure is not None and sol.status == INFEASIBLE else sol
-        elif not any(_same_basin(problem, sol, b) for b in basins):
-            basins.append(sol)
+        elif not any(_same_basin(problem, sol, b) for b, _ in basins):
+            basins.append((sol, region))
     if incumbent:  # a front's previous choice, from its own start and from the best root's basin
-        firsts = [start] + sorted(basins, key=lambda b: b.f)[:1]
+        firsts = [start] + [b for b, _ in sorted(basins, key=lambda b: b[0].f)[:1]]
         for first_start in firsts:
             first = solve_node(problem, result, first_start, weights=weights, fixed=dict(incumbent), eps=eps,
                                elastic=elastic)
             if first.success and first.f < best - _tie(best):
                 best, result.solution, result.integers = first.f, first, dict(incumbent)
-    heap = [(b.f, next(counter), root, None, b) for b in basins] or [(-math.inf, next(counter), root, None, failure)]
+    heap = ([(b.f, next(counter), root, None, b, region) for b, region in basins]
+            or [(-math.inf, next(counter), root, None, failure, {})])
     while heap:
-        bound, _, box, parent, presolved = heapq.heappop(heap)
+        bound, _, box, parent, presolved, region = heapq.heappop(heap)
         if bound >= best - _tie(best):
             continue
         fixed = {k: lo for k, (lo, hi) in box.items() if lo == hi}
         free = {k: b for k, b in box.items() if b[0] != b[1]}
-        kw = dict(weights=weights, fixed=fixed, box=free, eps=eps, elastic=elastic)
+        kw = dict(weights=weights, fixed=fixed, box={**free, **region}, eps=eps, elastic=elastic)
         sol = presolved if presolved is not None else solve_node(problem, result, parent, **kw)
         result.nodes += 1
         if not sol.success:
@@ -198,7 +225,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             lo, hi = free[k]
             mid = math.floor(0.5 * (lo + hi))
             for child in ((lo, mid), (mid + 1, hi)):
-                heapq.heappush(heap, (bound, next(counter), {**box, k: child}, parent, None))
+                heapq.heappush(heap, (bound, next(counter), {**box, k: child}, parent, None, region))
             continue
         if sol.f >= best - _tie(best):
             continue
@@ -206,8 +233,8 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         fractional = {k: abs(v - round(v)) for k, v in values.items() if abs(v - round(v)) > INTEGRAL}
         if not fractional:
             choice = {k: int(round(v)) for k, v in values.items()}
-            exact = sol if not free else solve_node(problem, result, sol, weights=weights, fixed=choice, eps=eps,
-                                                    elastic=elastic)
+            exact = sol if not free else solve_node(problem, result, sol, weights=weights, fixed=choice, box=region,
+                                                    eps=eps, elastic=elastic)
             if exact.success and exact.f < best - _tie(best):
                 best, result.solution, result.integers = exact.f, exact, choice
             elif not exact.success and exact.status != INFEASIBLE:
@@ -218,7 +245,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         v = values[k]
         for child in ((lo, math.floor(v)), (math.ceil(v), hi)):
             if child[0] <= child[1]:
-                heapq.heappush(heap, (sol.f, next(counter), {**box, k: child}, sol, None))
+                heapq.heappush(heap, (sol.f, next(counter), {**box, k: child}, sol, None, region))
     return result
 
 

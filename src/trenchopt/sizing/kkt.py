@@ -66,7 +66,6 @@ class ActiveSetNewton:
         self._buffer.set_res(0, memoryview(self._out))
         self._n_p = p.shape[0]
         self.eval_time = 0.0  # seconds spent evaluating the NLP's functions, in all solves
-        self._kept: dict[bytes, tuple] = {}  # active set -> its independent part (_independent)
 
     def _eval(self, z, p, lam):
         n, m = self.n, self.m
@@ -136,20 +135,8 @@ class ActiveSetNewton:
                 bounds[index] = side
         return None
 
-    def _independent(self, J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx) -> None:
-        """_dependence_removed, remembered by active set: a degeneracy of the model's structure
-        (trench_width and B's own bound) recurs at every solve. Safe to reuse: a constraint let go
-        that the point then violates comes back through the verification."""
-        key = rows.tobytes() + bounds.tobytes()
-        known = self._kept.get(key)
-        if known is None:
-            self._dependence_removed(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx)
-            self._kept[key] = (rows.copy(), bounds.copy())
-        else:
-            rows[:], bounds[:] = known
-
     @staticmethod
-    def _dependence_removed(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx) -> None:
+    def _independent(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx) -> None:
         """Make the active constraints' normals linearly independent (in place): a degenerate
         start, e.g. trench_width active while B sits on its own lower bound at the same value,
         keeps the equalities, then rows, then variable bounds, each by the size of its
