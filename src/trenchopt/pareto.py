@@ -512,20 +512,25 @@ class _Checkpoint:
 
 
 def _solution_data(sol: NLPSolution | None) -> dict | None:
-    """The NLP solution a later point starts from, exactly (JSON keeps every float's digits)."""
+    """The NLP solution a later point starts from, exactly (JSON keeps every float's digits),
+    with the roots of its search in each region of R (where the next point starts them)."""
     if sol is None:
         return None
-    return {"z": sol.z.tolist(), "lam_g": sol.lam_g.tolist(), "lam_x": sol.lam_x.tolist(), "f": sol.f,
+    data = {"z": sol.z.tolist(), "lam_g": sol.lam_g.tolist(), "lam_x": sol.lam_x.tolist(), "f": sol.f,
             "status": sol.status, "success": sol.success, "iterations": sol.iterations}
+    if sol.roots:
+        data["roots"] = [{"R": list(region), **_solution_data(root)} for region, root in sol.roots.items()]
+    return data
 
 
 def _solution_from(data: dict) -> NLPSolution:
     def array(values):
         return np.array([math.nan if v is None else v for v in values], dtype=float)
 
+    roots = {tuple(r["R"]): _solution_from(r) for r in data.get("roots", ())} or None
     return NLPSolution(z=array(data["z"]), lam_g=array(data["lam_g"]), lam_x=array(data["lam_x"]),
                        f=math.nan if data["f"] is None else float(data["f"]), status=data["status"],
-                       success=data["success"], iterations=data["iterations"], wall_time=0.0)
+                       success=data["success"], iterations=data["iterations"], wall_time=0.0, roots=roots)
 
 
 _ENTRY_KEYS = {"index", "kind", "eps", "result", "nlp"}  # nlp: the point's NLP solution (warm starts)
@@ -537,7 +542,11 @@ def _whole_solution(nlp) -> bool:
         return True
     def number(v):
         return v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+    roots = nlp.get("roots", []) if isinstance(nlp, dict) else None
     return (isinstance(nlp, dict) and all(isinstance(nlp.get(k), list) and all(map(number, nlp[k]))
                                           for k in ("z", "lam_g", "lam_x"))
             and number(nlp.get("f")) and isinstance(nlp.get("status"), str) and isinstance(nlp.get("success"), bool)
-            and isinstance(nlp.get("iterations"), int))
+            and isinstance(nlp.get("iterations"), int)
+            and isinstance(roots, list) and all(isinstance(r, dict) and isinstance(r.get("R"), list) and len(r["R"]) == 2
+                                                and all(map(number, r["R"])) and "roots" not in r
+                                                and _whole_solution(r) for r in roots))

@@ -44,6 +44,7 @@ class IntegerOptimum:
     retried: int = 0  # nodes that needed another start after a failed solve
     unresolved: list[dict] = field(default_factory=list)  # integer choices no start could solve
     elastic: IntegerOptimum | None = None  # the elastic search that checked a failed search (if one did)
+    roots: dict = field(default_factory=dict)  # region of R (lo, hi) -> its root's solution (branch-and-bound)
 
     def record(self, sol: NLPSolution) -> NLPSolution:
         self.statuses[sol.status] += 1
@@ -136,7 +137,8 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None,
     """Where the root of a search is solved from, each with its region of the drum radius (a
     box on R, or {} for the whole range): the given start, a front's other anchors and the
     study's cold start on the whole range, then the cold start in each of R_REGIONS log-spaced
-    intervals of R. The physics has more than one basin in R (two on the reference study, R
+    intervals of R (from the start's own root in that region, along a front, else cold). The
+    physics has more than one basin in R (two on the reference study, R
     near 0.17 m and 0.25 m) and a start can land in the worse one at the root and in every node
     below it: in the random family (studies/random_family.py), branch-and-bound without the
     regions missed 3 of 120 optima by up to 2 % (16.97 t against 16.75 t), each in the basin
@@ -147,7 +149,9 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None,
     var = problem.study.variables.get("R")
     if var is not None and var.upper > var.lower > 0:
         edges = var.lower * (var.upper / var.lower) ** (np.arange(R_REGIONS + 1) / R_REGIONS)
-        starts += [(None, {"R": (float(lo), float(hi))}) for lo, hi in zip(edges, edges[1:])]
+        before = (start.roots if start is not None else None) or {}
+        starts += [(before.get((float(lo), float(hi))), {"R": (float(lo), float(hi))})
+                   for lo, hi in zip(edges, edges[1:])]
     return starts
 
 
@@ -195,7 +199,10 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         sol = solve_node(problem, result, other, thorough=k == 0, **{**kw, "box": {**root, **region}})
         if not sol.success:
             failure = failure if failure is not None and sol.status == INFEASIBLE else sol
-        elif not any(_same_basin(problem, sol, b) for b, _ in basins):
+            continue
+        if region:
+            result.roots[region["R"]] = sol
+        if not any(_same_basin(problem, sol, b) for b, _ in basins):
             basins.append((sol, region))
     if incumbent:  # a front's previous choice, from its own start and from the best root's basin
         firsts = [start] + [b for b, _ in sorted(basins, key=lambda b: b[0].f)[:1]]

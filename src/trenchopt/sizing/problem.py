@@ -93,6 +93,9 @@ class NLPSolution:
     method: str = "ipopt"  # "newton": a warm re-solve on the active set, verified (sizing/kkt.py);
     # "ipopt+newton": Ipopt's solution put exactly on its active set by Newton
     callback_time: float = 0.0  # of wall_time, the time spent evaluating the NLP's functions (the model)
+    # the roots of the search that found it, by region of R ((lo, hi) -> NLPSolution): where the
+    # next search along a front starts its regions (branch_and_bound)
+    roots: dict | None = field(default=None, repr=False)
 
 
 class SizingProblem:

@@ -3,6 +3,7 @@ sensitivities; and ``check``, which evaluates a given design against the same co
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -111,6 +112,8 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
         notes.append("multipliers from the first stage's integer choice")
     result = _result(problem, study, objective, final, primary, solver, notes)
     result.solver["wall_time"] = time.perf_counter() - t0
+    if stages[0].roots:  # where the next search along a front starts its regions of R
+        final = dataclasses.replace(final, roots=dict(stages[0].roots))
     return result, final
 
 
