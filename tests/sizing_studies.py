@@ -22,6 +22,13 @@ def reference() -> Study:
     return Study.from_toml(REFERENCE)
 
 
+def reference_front(objectives) -> Study:
+    """The reference study with the limits of its front of `objectives`."""
+    study = reference()
+    spec = next(f for f in study.fronts if f.objectives == objectives)
+    return study.with_limits(**spec.limits)
+
+
 def given_law() -> Study:
     """The paper's `given` law at the paper's own rate, smaller integer ranges."""
     data = copy.deepcopy(reference_data())

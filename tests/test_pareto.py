@@ -15,7 +15,7 @@ import pytest
 from trenchopt.pareto import compute_front, objective_value
 from trenchopt.sizing.solve import solve_lexicographic
 
-from sizing_studies import REFERENCE, reference
+from sizing_studies import REFERENCE, reference, reference_front
 
 
 @pytest.fixture(scope="module")
@@ -120,76 +120,6 @@ def test_unfinished_checkpoint_is_not_overwritten_without_resume_or_restart(tmp_
     assert fresh.resumed == 0 and len(fresh.results) == 6
 
 
-# ------------------------------------------------------------- a front does not depend on its history
-
-def _masses(front):
-    return [objective_value(r, "mass") if r.success else None for r in front.results]
-
-
-def _assert_same_front(a, b, rel=1e-6):
-    assert [r.success for r in a.results] == [r.success for r in b.results]
-    for x, y in zip(_masses(a), _masses(b)):
-        if x is not None:
-            assert y == pytest.approx(x, rel=rel)
-    assert b.hypervolume == pytest.approx(a.hypervolume, rel=rel)
-
-
-def _cut_and_resume(study, objectives, points, tmp_path, cuts, refine=None):
-    path = tmp_path / "front.jsonl"
-    full = compute_front(study, objectives, points, checkpoint=path, progress=False, refine=refine)
-    lines = path.read_text().splitlines()
-    assert max(cuts) < len(lines) - 1
-    for k in cuts:  # k finished points survive the interruption
-        path.write_text("\n".join(lines[: k + 1]) + "\n")
-        resumed = compute_front(study, objectives, points, checkpoint=path, resume=True, progress=False,
-                                refine=refine)
-        assert resumed.resumed == k
-        _assert_same_front(full, resumed)
-    return full
-
-
-def _reference_front_study(objectives):
-    study = reference()
-    spec = next(f for f in study.fronts if f.objectives == objectives)
-    return study.with_limits(**spec.limits)
-
-
-@pytest.mark.parametrize("objectives", [("mass", "-vdot"), ("mass", "T_act")])
-def test_a_resumed_front_is_the_uninterrupted_front(tmp_path, objectives):
-    """Cut after k points (an anchor, the first sweep points, the middle, a refinement round) and
-    resume: every point starts as it did in one go (its neighbour's solution, multipliers
-    included, is read back)."""
-    _cut_and_resume(_reference_front_study(objectives), objectives, 10, tmp_path, cuts=(1, 2, 3, 7, 13))
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("objectives", [("mass", "-vdot"), ("mass", "T_act")])
-def test_a_reference_front_resumed_at_every_point(tmp_path, objectives):
-    """Every cut of the reference fronts' grids (their refinement is cut in the test above)."""
-    study = _reference_front_study(objectives)
-    _cut_and_resume(study, objectives, study.front_points, tmp_path, cuts=range(0, study.front_points + 2),
-                    refine=0)
-
-
-@pytest.mark.parametrize("objectives", [("mass", "-vdot"), ("mass", "T_act")])
-def test_a_front_computed_in_a_shuffled_order_is_the_same_front(objectives):
-    import numpy as np
-
-    study = _reference_front_study(objectives)
-    points = 12
-    in_order = compute_front(study, objectives, points, progress=False)
-    order = np.random.default_rng(7).permutation(points)
-    _assert_same_front(in_order, compute_front(study, objectives, points, progress=False, order=order))
-
-
-def test_an_order_that_is_not_a_permutation_is_refused():
-    from trenchopt.errors import InputError
-
-    with pytest.raises(InputError, match="permutation"):
-        compute_front(_reference_front_study(("mass", "-vdot")), ("mass", "-vdot"), 4, progress=False,
-                      order=[0, 1, 1, 2])
-
-
 # ---------------------------------------------------------------- fronts that show the true shape
 
 @pytest.fixture(scope="module")
@@ -244,7 +174,7 @@ def test_equal_points_are_one_point(production_front):
 def test_a_front_on_two_worker_processes_is_the_serial_front():
     """The sweep's segments on a 2-process pool: the segments and their starts do not depend on
     the workers, so every point equals the serial run's, to the last digit."""
-    study = _reference_front_study(("mass", "-vdot"))
+    study = reference_front(("mass", "-vdot"))
     serial = compute_front(study, ("mass", "-vdot"), 12, progress=False)
     pooled = compute_front(study, ("mass", "-vdot"), 12, progress=False, workers=2)
     assert [r.to_dict()["design"] for r in pooled.results] == [r.to_dict()["design"] for r in serial.results]
@@ -255,7 +185,7 @@ def test_a_front_on_two_worker_processes_is_the_serial_front():
 def test_a_front_on_a_dask_cluster_is_the_serial_front():
     from dask.distributed import Client, LocalCluster
 
-    study = _reference_front_study(("mass", "T_act"))
+    study = reference_front(("mass", "T_act"))
     serial = compute_front(study, ("mass", "T_act"), 10, progress=False)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
@@ -273,7 +203,7 @@ def test_the_newton_path_front_is_the_ipopt_front(monkeypatch, objectives):
     from trenchopt import pareto
     from trenchopt.sizing.problem import NEWTON_STATUS, SizingProblem
 
-    study = _reference_front_study(objectives)
+    study = reference_front(objectives)
     fast = compute_front(study, objectives, 12, progress=False, refine=0)
     pareto._PROBLEMS.clear()
     monkeypatch.setattr(pareto, "SizingProblem", lambda *a, **k: SizingProblem(*a, newton=False, **k))

@@ -1,0 +1,75 @@
+"""A front does not depend on its history: cut after k points and resumed, or computed in a
+shuffled order, it is the uninterrupted front (1e-6 relative), because every point starts from the
+same points whatever was computed before it. Its own file so that the slow every-cut test runs on
+its own worker (make test runs the files on every core)."""
+from __future__ import annotations
+
+import pytest
+
+from trenchopt.pareto import compute_front, objective_value
+
+from sizing_studies import reference_front
+
+
+def _masses(front):
+    return [objective_value(r, "mass") if r.success else None for r in front.results]
+
+
+def _assert_same_front(a, b, rel=1e-6):
+    assert [r.success for r in a.results] == [r.success for r in b.results]
+    for x, y in zip(_masses(a), _masses(b)):
+        if x is not None:
+            assert y == pytest.approx(x, rel=rel)
+    assert b.hypervolume == pytest.approx(a.hypervolume, rel=rel)
+
+
+def _cut_and_resume(study, objectives, points, tmp_path, cuts, refine=None):
+    path = tmp_path / "front.jsonl"
+    full = compute_front(study, objectives, points, checkpoint=path, progress=False, refine=refine)
+    lines = path.read_text().splitlines()
+    assert max(cuts) < len(lines) - 1
+    for k in cuts:  # k finished points survive the interruption
+        path.write_text("\n".join(lines[: k + 1]) + "\n")
+        resumed = compute_front(study, objectives, points, checkpoint=path, resume=True, progress=False,
+                                refine=refine)
+        assert resumed.resumed == k
+        _assert_same_front(full, resumed)
+    return full
+
+
+@pytest.mark.parametrize("objectives", [("mass", "-vdot"), ("mass", "T_act")])
+def test_a_resumed_front_is_the_uninterrupted_front(tmp_path, objectives):
+    """Cut after k points (an anchor, the first sweep points, the middle, a refinement round) and
+    resume: every point starts as it did in one go (its neighbour's solution, multipliers
+    included, is read back)."""
+    _cut_and_resume(reference_front(objectives), objectives, 10, tmp_path, cuts=(1, 2, 3, 7, 13))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("objectives", [("mass", "-vdot"), ("mass", "T_act")])
+def test_a_reference_front_resumed_at_every_point(tmp_path, objectives):
+    """Every cut of the reference fronts' grids (their refinement is cut in the test above)."""
+    study = reference_front(objectives)
+    _cut_and_resume(study, objectives, study.front_points, tmp_path, cuts=range(0, study.front_points + 2),
+                    refine=0)
+
+
+@pytest.mark.parametrize("objectives", [("mass", "-vdot"), ("mass", "T_act")])
+def test_a_front_computed_in_a_shuffled_order_is_the_same_front(objectives):
+    import numpy as np
+
+    study = reference_front(objectives)
+    points = 12
+    in_order = compute_front(study, objectives, points, progress=False)
+    order = np.random.default_rng(7).permutation(points)
+    _assert_same_front(in_order, compute_front(study, objectives, points, progress=False, order=order))
+
+
+def test_an_order_that_is_not_a_permutation_is_refused():
+    from trenchopt.errors import InputError
+
+    with pytest.raises(InputError, match="permutation"):
+        compute_front(reference_front(("mass", "-vdot")), ("mass", "-vdot"), 4, progress=False,
+                      order=[0, 1, 1, 2])
+
+
