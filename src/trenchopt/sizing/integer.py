@@ -178,6 +178,8 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         for k, (other, region) in enumerate(root_starts(problem, start, extra_starts)):
             alt = solve_node(problem, result, other, thorough=k == 0, weights=weights, box=region or None, eps=eps,
                              elastic=elastic)
+            if region and alt.success:
+                result.roots[region["R"]] = alt
             if sol is None or (alt.success and (not sol.success or alt.f < sol.f - _tie(sol.f))):
                 sol = alt
         result.nodes = 1
