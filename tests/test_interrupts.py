@@ -183,7 +183,10 @@ def _assert_interrupted(code, seconds, err, moment):
 
 
 def _pareto(path, out):
-    return [sys.executable, "-m", "trenchopt.cli", "pareto", str(path), "--out", str(out), "--format", "md"]
+    # in this process: points are recorded one by one, the moments below count them (a pool records
+    # a segment at a time; Ctrl-C on a pool is tested with batch, tests/test_batch.py)
+    return [sys.executable, "-m", "trenchopt.cli", "pareto", str(path), "--out", str(out), "--format", "md",
+            "--workers", "1"]
 
 
 def test_sigint_stops_pareto_at_once_and_the_sweep_resumes_to_the_same_front(small, tmp_path):

@@ -223,9 +223,9 @@ def _holding(out: str):
 @_FORMATS
 @_METHOD
 @click.option("--progress/--no-progress", default=None, help="Progress bar (default: on a terminal only).")
-@click.option("--workers", type=click.IntRange(1, None), default=1, show_default=True,
-              help="Local worker processes for the sweep's segments (the front is the same for any number; "
-                   "a pool pays off on fronts of a few hundred points or slow studies).")
+@click.option("--workers", type=click.IntRange(1, None), default=None,
+              help="Local worker processes for the sweep's segments of 8 points (default: every core; 1: in "
+                   "this process). The front is the same, point for point, for any number.")
 @_SCHEDULER
 def pareto(study, out, resume, restart, points, formats, method, progress, workers, scheduler):
     """The study's Pareto fronts: data (CSV, JSON) and the Pareto report in every format."""
