@@ -107,18 +107,13 @@ def _random_variations(count: int, seed: int = 7):
 
 
 @pytest.mark.slow
-def test_every_stated_cure_of_random_variations_has_a_feasible_design():
-    assert sum(1 for study in _random_variations(60) if _stated_cures(study)) >= 15
-
-
-@pytest.mark.slow
-def test_every_stated_cure_of_random_variations_reoptimises():
-    """The cured studies are feasible (the test above: a design meets every row); re-optimised,
-    each must be optimal. Before the solver's rewrite 2 of 47 cures ended in solver_failure
-    (Ipopt declared the root relaxation infeasible and the search ended); a root is now solved
-    from several starts and an infeasible finding checked by the elastic problem."""
-    for study in _random_variations(60):
-        _check_every_cure_cures(study)
+def test_every_stated_cure_of_random_variations_has_a_design_and_reoptimises():
+    """Each cure stated for 60 random variations comes with a design that meets every row once
+    it is applied, and the cured study re-optimises to optimal. Before the solver's rewrite 2 of
+    47 cures ended in solver_failure (Ipopt declared the root relaxation infeasible and the
+    search ended); a root is now solved from several starts and an infeasible finding checked
+    by the elastic problem."""
+    assert sum(1 for study in _random_variations(60) if _check_every_cure_cures(study)) >= 15
 
 
 def test_a_variable_bound_that_is_a_limit_is_raised():
