@@ -195,12 +195,18 @@ class Provenance:
     solver: Mapping[str, Any]  # statistics of the solve(s), display-ready values
     study_path: str = ""
 
-    def rows(self) -> list[tuple[str, str]]:
+    def rows(self, solver: bool = True) -> list[tuple[str, str]]:
+        """Key-value rows; without `solver`, the solver's statistics are one row of method and
+        time (a document's opening block: the statistics are its appendix and its last line)."""
         rows = [("trenchopt", self.version), ("study", self.study), ("study hash", self.study_hash)]
         if self.study_path:
             rows.append(("study file", self.study_path))
         rows.append(("date", self.date))
-        rows += [(f"solver {k}", str(v)) for k, v in self.solver.items()]
+        if solver:
+            rows += [(f"solver {k}", str(v)) for k, v in self.solver.items()]
+        elif self.solver:
+            brief = [str(self.solver[k]) for k in ("method", "wall time") if k in self.solver]
+            rows.append(("solver", ", ".join(brief) + " (statistics at the end)" if brief else "statistics at the end"))
         return rows
 
     def line(self) -> str:

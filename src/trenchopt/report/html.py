@@ -74,7 +74,7 @@ def _paragraph(p: Paragraph) -> str:
 
 def _body(report: Report, heading: str = "h1") -> str:
     parts = [f"<{heading}>{escape(report.title)}</{heading}>", '<table class="provenance"><tbody>']
-    parts += [f"<tr><td>{escape(k)}</td><td>{escape(v)}</td></tr>" for k, v in report.provenance.rows()]
+    parts += [f"<tr><td>{escape(k)}</td><td>{escape(v)}</td></tr>" for k, v in report.provenance.rows(solver=False)]
     parts.append("</tbody></table>")
     parts += [_paragraph(p) for p in report.summary]
     toc = [(i, s) for i, s in enumerate(report.sections)]

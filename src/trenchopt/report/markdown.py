@@ -47,7 +47,7 @@ def figure_files(report: Report) -> dict[str, str]:
 def render_markdown(report: Report, files: Mapping[str, str] | None = None) -> str:
     files = files or figure_files(report)
     out = [f"# {_text(report.title)}", "", "| | |", "|---|---|"]
-    out += [f"| {_cell(k)} | {_cell(v)} |" for k, v in report.provenance.rows()]
+    out += [f"| {_cell(k)} | {_cell(v)} |" for k, v in report.provenance.rows(solver=False)]
     out.append("")
     for p in report.summary:
         out += [_paragraph(p), ""]

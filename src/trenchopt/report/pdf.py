@@ -305,7 +305,7 @@ def render_pdf(report: Report) -> bytes:
     story = _Story(A4[0] - 2 * MARGIN, landscape(A4)[0] - 2 * MARGIN)
 
     story.add(RLParagraph(_markup(report.title), st["title"]))
-    rows = [[_cell(k, st[("head", 7.5)]), _cell(v, st[("cell", 7.5)])] for k, v in p.rows()]
+    rows = [[_cell(k, st[("head", 7.5)]), _cell(v, st[("cell", 7.5)])] for k, v in p.rows(solver=False)]
     story.add(RLTable(rows, colWidths=[110, story.portrait - 110], hAlign="LEFT",
                       style=TableStyle([("VALIGN", (0, 0), (-1, -1), "TOP"), ("TOPPADDING", (0, 0), (-1, -1), 1),
                                         ("BOTTOMPADDING", (0, 0), (-1, -1), 1)])), Spacer(1, 8))
@@ -326,6 +326,7 @@ def render_pdf(report: Report) -> bytes:
                 story.figure(block, number)
             elif isinstance(block, Paragraph):
                 story.add(RLParagraph(_markup(block.text), st.get(block.kind, st["body"])))
+    story.add(Spacer(1, 8), RLParagraph(_markup(p.line()), st[("cell", 7.5)]))  # the statistics, as in HTML and Markdown
     with _binary_streams():
         doc.multiBuild(story.items)
     return buf.getvalue()
