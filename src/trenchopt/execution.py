@@ -34,7 +34,10 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from .errors import InputError
+
 _SHARED: dict[str, Any] = {}  # what the pool initializer received, in each worker process
+CONNECT_TIMEOUT = "10s"  # how long to wait for a Dask scheduler's answer
 
 
 @dataclass(frozen=True)
@@ -169,7 +172,12 @@ def _run_dask(fn, cases, chunks, shared, scheduler, done) -> None:
     from distributed import Client, as_completed
 
     own = not isinstance(scheduler, Client)
-    client = Client(scheduler) if own else scheduler
+    try:
+        client = Client(scheduler, timeout=CONNECT_TIMEOUT) if own else scheduler
+    except (OSError, TimeoutError, ValueError, TypeError) as err:
+        raise InputError(f"--scheduler {scheduler!r}: no Dask scheduler answers there ({err}); give the "
+                         "address of a running one, e.g. tcp://10.0.0.5:8786, or leave it out for this "
+                         "machine's cores") from None
     futures = []
     try:
         data = None if shared is None else client.scatter(shared, broadcast=True, hash=False)
