@@ -37,7 +37,6 @@ from typing import Any
 from .errors import InputError
 
 _SHARED: dict[str, Any] = {}  # what the pool initializer received, in each worker process
-CONNECT_TIMEOUT = "10s"  # how long to wait for a Dask scheduler's answer
 
 
 @dataclass(frozen=True)
@@ -173,7 +172,7 @@ def _run_dask(fn, cases, chunks, shared, scheduler, done) -> None:
 
     own = not isinstance(scheduler, Client)
     try:
-        client = Client(scheduler, timeout=CONNECT_TIMEOUT) if own else scheduler
+        client = Client(scheduler) if own else scheduler
     except (OSError, TimeoutError, ValueError, TypeError) as err:
         raise InputError(f"--scheduler {scheduler!r}: no Dask scheduler answers there ({err}); give the "
                          "address of a running one, e.g. tcp://10.0.0.5:8786, or leave it out for this "

@@ -244,6 +244,12 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             choice = {k: int(round(v)) for k, v in values.items()}
             exact = sol if not free else solve_node(problem, result, sol, weights=weights, fixed=choice, box=region,
                                                     eps=eps, elastic=elastic)
+            if region and exact.success:
+                # the region's choice on the whole range of R, from its point: a point held by the
+                # region's edge (a bound the study does not have) moves on to the study's optimum
+                whole = solve_node(problem, result, exact, weights=weights, fixed=choice, eps=eps, elastic=elastic)
+                if whole.success and whole.f <= exact.f + _tie(exact.f):
+                    exact = whole
             if exact.success and exact.f < best - _tie(best):
                 best, result.solution, result.integers = exact.f, exact, choice
             elif not exact.success and exact.status != INFEASIBLE:

@@ -222,7 +222,7 @@ class ActiveSetNewton:
             if its == 0:
                 # a free variable that nothing active, no curvature and no gradient touches (T_act
                 # and X1 while mass is minimised) makes the system singular: it keeps its value
-                # in the step (the verification still checks every row at the point)
+                # in the step (stationarity in it is checked at the end, every row by the caller)
                 touched = (np.any(H != 0.0, axis=0) | (grad != 0.0) | np.any(J[act] != 0.0, axis=0))
                 free = free & touched
             JA = J[act][:, free]
@@ -233,6 +233,12 @@ class ActiveSetNewton:
             if not np.isfinite(size):
                 return None
             if size <= TOL:
+                # stationary in every free variable, the ones held still included (their gradient
+                # vanished where the step began, not necessarily where it ended)
+                every = bounds == 0
+                held = grad[every] + J[act][:, every].T @ lam[act]
+                if np.max(np.abs(held), initial=0.0) / scale_d > TOL:
+                    return None
                 return z, lam, f, g, J, grad, H, its
             if its == MAX_NEWTON or (its >= 2 and size > 0.5 * previous):
                 return None  # not converging quadratically: not this active set's neighbourhood
