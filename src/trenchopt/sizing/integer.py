@@ -174,14 +174,18 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     names = integer_names(problem)
     result = IntegerOptimum(None, {})
     if not names:  # one continuous problem: the best of its basins
-        sol = None
+        sol, held = None, False
         for k, (other, region) in enumerate(root_starts(problem, start, extra_starts)):
             alt = solve_node(problem, result, other, thorough=k == 0, weights=weights, box=region or None, eps=eps,
                              elastic=elastic)
             if region and alt.success:
                 result.roots[region["R"]] = alt
             if sol is None or (alt.success and (not sol.success or alt.f < sol.f - _tie(sol.f))):
-                sol = alt
+                sol, held = alt, bool(region)
+        if held:  # the best is a region's: on the whole range of R from its point (as a leaf below)
+            whole = solve_node(problem, result, sol, weights=weights, eps=eps, elastic=elastic)
+            if whole.success and whole.f <= sol.f + _tie(sol.f):
+                sol = whole
         result.nodes = 1
         result.solution = sol if sol.success else None
         if not sol.success and sol.status != INFEASIBLE:
