@@ -1,11 +1,21 @@
 """Plain-text tables of named quantities in engineering units (the CLI's and reports' table)."""
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
+from typing import TypeVar
 
 from .quantities import SECOND_UNITS, quantity
 from .units import to_display
 
+Named = TypeVar("Named")
+
+
+def named(rows: Iterable[Named], name: str) -> Named:
+    """The row of a result's table whose `name` is `name` (KeyError if none)."""
+    for row in rows:
+        if row.name == name:
+            return row
+    raise KeyError(name)
 
 
 def display_rows(values: Mapping[str, float]) -> list[tuple[str, str, str, str]]:

@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass, field
 from ..errors import InputError
 from ..jsonable import dumps, plain, read_json
 from ..quantities import INPUTS, quantity
-from ..tables import display_rows, format_table
+from ..tables import display_rows, format_table, named
 from ..units import to_display
 
 
@@ -188,10 +188,7 @@ class SizingResult:
         return result_summary_html(self)
 
     def constraint(self, name: str) -> ConstraintResult:
-        for c in self.constraints:
-            if c.name == name:
-                return c
-        raise KeyError(name)
+        return named(self.constraints, name)
 
     @property
     def active(self) -> tuple[str, ...]:

@@ -13,7 +13,7 @@ from statistics import NormalDist
 
 from ..jsonable import plain
 from ..sizing.result import ConstraintResult, SizingResult
-from ..tables import format_table
+from ..tables import format_table, named
 from ..units import to_display
 from ..quantities import quantity
 from .distributions import shown_value
@@ -132,10 +132,7 @@ class ReliableOptimum:
     reliability: object = field(default=None, repr=False)  # its ReliabilityResult of the reliable design
 
     def target(self, name: str) -> TargetRow:
-        for t in self.targets:
-            if t.name == name:
-                return t
-        raise KeyError(name)
+        return named(self.targets, name)
 
     @property
     def design(self) -> dict[str, float]:

@@ -10,7 +10,7 @@ import math
 from dataclasses import asdict, dataclass
 
 from ..jsonable import plain
-from ..tables import format_table
+from ..tables import format_table, named
 from .distributions import Uncertainty, shown_value
 from .form import FormRow
 from .sampling import Estimate, MarginSummary
@@ -46,10 +46,7 @@ class ReliabilityResult:
     notes: tuple[str, ...] = ()
 
     def row(self, name: str) -> RowReliability:
-        for r in self.rows:
-            if r.name == name:
-                return r
-        raise KeyError(name)
+        return named(self.rows, name)
 
     @property
     def binding(self) -> tuple[RowReliability, ...]:
