@@ -218,3 +218,22 @@ def test_sigint_at_ten_random_moments(small, tmp_path):
         resumed = subprocess.run(_pareto(path, out) + ["--resume"], capture_output=True, text=True)
         assert resumed.returncode == 0, resumed.stderr
         _assert_same_front(checkpoint, masses)
+
+
+def test_an_interrupt_that_casadi_wraps_in_a_runtime_error_is_an_interrupt():
+    """Seen once in ten random SIGINT moments: the handler's KeyboardInterrupt raised inside
+    Ipopt's callback comes back as CasADi's RuntimeError naming it; any other error stays one."""
+    from trenchopt.interrupts import call_solver
+
+    class Wrapped:
+        def __init__(self, message):
+            self.message = message
+
+        def __call__(self, **args):
+            raise RuntimeError(self.message)
+
+    with pytest.raises(KeyboardInterrupt):
+        call_solver(Wrapped("Error in Function::call for 'sizing' [IpoptInterface] at .../casadi/core/"
+                            "function.cpp:514:\nKeyboardInterrupt"), {})
+    with pytest.raises(RuntimeError, match="something else"):
+        call_solver(Wrapped("something else"), {})

@@ -77,6 +77,11 @@ def call_solver(solver, args: Mapping) -> tuple[dict, dict]:
     except KeyboardInterrupt:
         _pending = False  # delivered after all
         raise
+    except RuntimeError as err:  # the interrupt raised inside Ipopt's callback, wrapped by CasADi
+        if "KeyboardInterrupt" not in str(err):
+            raise
+        _pending = False
+        raise KeyboardInterrupt from None
     stats = dict(solver.stats())
     messages = out.getvalue().splitlines()
     if messages:
