@@ -817,7 +817,7 @@ def main(argv=None) -> int:
     Ctrl-C into one line and exit code 130 (also where CasADi swallowed it: ``interrupts``)."""
     import shlex
 
-    from .interrupts import check as check_interrupted, watch
+    from .interrupts import check as check_interrupted, received, watch
 
     watch()
     args = sys.argv[1:] if argv is None else list(argv)
@@ -837,6 +837,11 @@ def main(argv=None) -> int:
     except click.ClickException as err:
         err.show()
         return err.exit_code
+    except Exception:
+        if received():  # the interrupt, come back through a C extension as another error
+            click.echo("trenchopt: interrupted", err=True)
+            return 130
+        raise
     return code if isinstance(code, int) else 0
 
 

@@ -41,8 +41,18 @@ def _in_casadi(frame) -> bool:
     return frame.f_code.co_filename.startswith(os.path.dirname(module.__file__) + os.sep)
 
 
+_received = False  # a SIGINT arrived in this process (whatever became of its KeyboardInterrupt)
+
+
+def received() -> bool:
+    """True once a SIGINT has arrived: an error raised after it (a KeyboardInterrupt that a C
+    extension turned into a RuntimeError or SystemError on its way out) is the interrupt."""
+    return _received
+
+
 def _on_sigint(signum, frame):
-    global _pending
+    global _pending, _received
+    _received = True
     if _in_casadi(frame):
         _pending = True
     signal.default_int_handler(signum, frame)
