@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from scipy.linalg import lapack  # LAPACK directly: numpy.linalg's checks cost more than the solves
 
 TOL = 1e-10  # stationarity and active rows (scaled), as Ipopt's tol
 ACTIVE = 1e-6  # |multiplier| above this (relative to the largest): the row of a start is active
@@ -66,16 +67,24 @@ class ActiveSetNewton:
         self._buffer.set_res(0, memoryview(self._out))
         self._n_p = p.shape[0]
         self.eval_time = 0.0  # seconds spent evaluating the NLP's functions, in all solves
+        self._last = None  # the last evaluation's (f, g, J, grad, H), for the inputs in self._in
 
     def _eval(self, z, p, lam):
-        n, m = self.n, self.m
-        self._in[:n], self._in[n:n + self._n_p], self._in[n + self._n_p:] = z, p, lam
+        """f, g, J, grad f and the Hessian of the Lagrangian at (z, p, lam); the last evaluation
+        again where its inputs are the same (a Newton run that starts where the one before
+        ended, with no multiplier changed). The function is pure: the memory changes no result."""
+        n, m, n_p = self.n, self.m, self._n_p
+        if (self._last is not None and np.array_equal(self._in[:n], z) and np.array_equal(self._in[n + n_p:], lam)
+                and np.array_equal(self._in[n:n + n_p], p)):
+            return self._last
+        self._in[:n], self._in[n:n + n_p], self._in[n + n_p:] = z, p, lam
         t0 = time.perf_counter()
         self._call()
         self.eval_time += time.perf_counter() - t0  # the model's own cost (a benchmark reads it)
         out = self._out.copy()
         a, b, c, d, _ = self._cuts
-        return float(out[0]), out[a:b], out[b:c].reshape(n, m).T, out[c:d], out[d:].reshape(n, n)
+        self._last = float(out[0]), out[a:b], out[b:c].reshape(n, m).T, out[c:d], out[d:].reshape(n, n)
+        return self._last
 
     def solve(self, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p) -> NewtonResult | None:
         """The verified KKT point near (z0, lam_g0, lam_x0) for these bounds and parameters, or
@@ -155,22 +164,30 @@ class ActiveSetNewton:
         size = np.concatenate([np.abs(lam[active_rows]), np.abs(lam_x[active_bounds])])
         order = np.lexsort((-size, rank_key))
         normals = np.zeros((n, len(order)))
-        for col, k in enumerate(order):
-            if kinds[k] == 0:
-                normals[:, col] = J[index[k]]
-            else:
-                normals[index[k], col] = 1.0
-        r = np.abs(np.diag(np.linalg.qr(normals, mode="r"))) if len(order) <= n else None
-        if r is not None and np.all(r > 1e-10 * np.maximum(1.0, np.linalg.norm(normals, axis=0))):
-            return  # independent already (the usual case)
+        is_row = kinds[order] == 0
+        normals[:, is_row] = J[index[order[is_row]]].T
+        bound_cols = np.flatnonzero(~is_row)
+        normals[index[order[bound_cols]], bound_cols] = 1.0
+        tiny = 1e-10 * np.maximum(1.0, np.sqrt(np.einsum("ij,ij->j", normals, normals)))
+        if len(order) <= n:
+            # Householder QR without pivoting: |r_kk| is the distance of normal k from the span
+            # of the normals before it, the residual of Gram-Schmidt in this order, in one call
+            qr = lapack.dgeqrf(normals)[0]
+            dependent = np.abs(np.diagonal(qr)) <= tiny
+            if not dependent.any():
+                return  # independent already (the usual case)
+            for col in np.flatnonzero(dependent):
+                k = order[col]
+                if rank_key[k] != 0:
+                    (rows if kinds[k] == 0 else bounds)[index[k]] = 0
+            return
         basis = np.zeros((0, n))
         for col, k in enumerate(order):
             v = normals[:, col]
-            norm = np.linalg.norm(v)
             if basis.shape[0]:
                 v = v - basis.T @ (basis @ v)
             residual = np.linalg.norm(v)
-            if residual <= 1e-10 * max(1.0, norm):
+            if residual <= tiny[col]:
                 if rank_key[k] != 0:
                     (rows if kinds[k] == 0 else bounds)[index[k]] = 0
                 continue
@@ -202,8 +219,14 @@ class ActiveSetNewton:
             entering[index] = side
         if not normals:
             return None
-        N = np.array(normals).T
-        alpha, *_ = np.linalg.lstsq(N, entering, rcond=1e-12)
+        N = np.array(normals).T  # independent columns (see _independent): QR least squares
+        if N.shape[1] <= N.shape[0]:
+            _, solution, info = lapack.dgels(N, entering[:, None])
+            alpha = solution[: N.shape[1], 0] if info == 0 else np.full(N.shape[1], np.nan)
+        else:
+            alpha = np.linalg.lstsq(N, entering, rcond=1e-12)[0]
+        if not np.all(np.isfinite(alpha)):
+            return False
         if np.linalg.norm(N @ alpha - entering) > 1e-9 * max(1.0, np.linalg.norm(entering)):
             return None  # independent: it can simply join
         ratios = [(mu / a, k) for k, (mu, a, ineq) in enumerate(zip(multipliers, alpha, inequality))
@@ -214,8 +237,9 @@ class ActiveSetNewton:
 
     def _newton(self, z, lam, rows, bounds, lbg, ubg, p):
         free = bounds == 0
-        act = rows != 0
-        target = np.where(rows == 1, ubg, lbg)
+        act = np.flatnonzero(rows != 0)
+        target = np.where(rows == 1, ubg, lbg)[act]
+        a = len(act)
         previous = np.inf
         for its in range(MAX_NEWTON + 1):
             f, g, J, grad, H = self._eval(z, p, lam)
@@ -223,53 +247,58 @@ class ActiveSetNewton:
                 # a free variable that nothing active, no curvature and no gradient touches (T_act
                 # and X1 while mass is minimised) makes the system singular: it keeps its value
                 # in the step (stationarity in it is checked at the end, every row by the caller)
-                touched = (np.any(H != 0.0, axis=0) | (grad != 0.0) | np.any(J[act] != 0.0, axis=0))
-                free = free & touched
-            JA = J[act][:, free]
-            r_d = grad[free] + J[act][:, free].T @ lam[act]
-            r_p = g[act] - target[act]
-            scale_d = max(1.0, float(np.mean(np.abs(lam[act]))) / 100.0) if act.any() else 1.0
-            size = max(np.max(np.abs(r_d), initial=0.0) / scale_d, np.max(np.abs(r_p), initial=0.0))
+                touched = (H != 0.0).any(axis=0) | (grad != 0.0) | (J[act] != 0.0).any(axis=0)
+                step_vars = np.flatnonzero(free & touched)
+                k = len(step_vars)
+                K = np.zeros((k + a, k + a))
+            JA = J[act]  # the active rows, every column
+            lam_a = lam[act]
+            JA_free = JA[:, step_vars]
+            r_d = grad[step_vars] + JA_free.T @ lam_a
+            r_p = g[act] - target
+            scale_d = max(1.0, float(np.abs(lam_a).sum()) / (100.0 * a)) if a else 1.0
+            size = max(np.abs(r_d).max(initial=0.0) / scale_d, np.abs(r_p).max(initial=0.0))
             if not np.isfinite(size):
                 return None
             if size <= TOL:
                 # stationary in every free variable, the ones held still included (their gradient
                 # vanished where the step began, not necessarily where it ended)
-                every = bounds == 0
-                held = grad[every] + J[act][:, every].T @ lam[act]
-                if np.max(np.abs(held), initial=0.0) / scale_d > TOL:
+                held = grad[free] + JA[:, free].T @ lam_a
+                if np.abs(held).max(initial=0.0) / scale_d > TOL:
                     return None
                 return z, lam, f, g, J, grad, H, its
             if its == MAX_NEWTON or (its >= 2 and size > 0.5 * previous):
                 return None  # not converging quadratically: not this active set's neighbourhood
             previous = size
-            k, a = int(free.sum()), int(act.sum())
-            K = np.zeros((k + a, k + a))
-            K[:k, :k] = H[free][:, free]
-            K[:k, k:] = JA.T
-            K[k:, :k] = JA
-            # least squares where the system is singular: the minimum-norm step along a
-            # direction the optimum does not fix (a variable no active row or the objective
-            # curves, such as T_act while mass is minimised); the point must still verify
+            K[:k, :k] = H[np.ix_(step_vars, step_vars)]
+            K[:k, k:] = JA_free.T
+            K[k:, :k] = JA_free
             rhs = -np.concatenate([r_d, r_p])
-            try:
-                step = np.linalg.solve(K, rhs)
-                if not np.all(np.isfinite(step)) or np.max(np.abs(K @ step - rhs)) > 1e-9 * max(1.0, np.max(np.abs(rhs))):
-                    raise np.linalg.LinAlgError
-            except np.linalg.LinAlgError:
-                if not (np.all(np.isfinite(K)) and np.all(np.isfinite(rhs))):
-                    return None  # outside the model's domain: Ipopt's business
-                try:
-                    step = np.linalg.lstsq(K, rhs, rcond=1e-12)[0]
-                except np.linalg.LinAlgError:
-                    return None
-            if not np.all(np.isfinite(step)):
+            step = self._step(K, rhs)
+            if step is None:
                 return None
             z = z.copy()
-            z[free] += step[:k]
+            z[step_vars] += step[:k]
             lam = lam.copy()
             lam[act] += step[k:]
         return None
+
+    @staticmethod
+    def _step(K, rhs):
+        """The Newton step K step = rhs; least squares where K is singular: the minimum-norm step
+        along a direction the optimum does not fix (the point must still verify). None outside
+        the model's domain."""
+        _, _, step, info = lapack.dgesv(K, rhs)
+        if info == 0 and np.all(np.isfinite(step)) and \
+                np.abs(K @ step - rhs).max(initial=0.0) <= 1e-9 * max(1.0, np.abs(rhs).max(initial=0.0)):
+            return step
+        if not (np.all(np.isfinite(K)) and np.all(np.isfinite(rhs))):
+            return None  # outside the model's domain: Ipopt's business
+        try:
+            step = np.linalg.lstsq(K, rhs, rcond=1e-12)[0]
+        except np.linalg.LinAlgError:
+            return None
+        return step if np.all(np.isfinite(step)) else None
 
     @staticmethod
     def _violation(z, lam, lam_x, g, rows, bounds, lbx, ubx, lbg, ubg):
@@ -303,7 +332,9 @@ class ActiveSetNewton:
             return True
         JA = J[rows != 0][:, free]
         if JA.size:
-            _, s, vt = np.linalg.svd(JA)
+            _, s, vt, info = lapack.dgesdd(JA, full_matrices=1)
+            if info != 0:
+                return False
             rank = int(np.sum(s > 1e-10 * max(1.0, s[0])))
             Z = vt[rank:].T
         else:
@@ -311,5 +342,7 @@ class ActiveSetNewton:
         if Z.shape[1] == 0:
             return True
         reduced = Z.T @ Hf @ Z
-        eig = np.linalg.eigvalsh(0.5 * (reduced + reduced.T))
-        return bool(eig[0] > -1e-8 * max(1.0, float(np.max(np.abs(Hf)))))
+        # the smallest eigenvalue above -c: reduced + c I is positive definite (Cholesky)
+        c = 1e-8 * max(1.0, float(np.abs(Hf).max()))
+        _, info = lapack.dpotrf(0.5 * (reduced + reduced.T) + c * np.eye(reduced.shape[0]))
+        return info == 0
