@@ -200,15 +200,15 @@ def test_the_newton_path_front_is_the_ipopt_front(monkeypatch, objectives):
     """Warm re-solves by Newton on the active set (sizing/kkt.py) against Ipopt alone: both
     reference fronts, point by point, the same mass to 1e-6 relative (measured: 6.5e-7 at the
     ill-conditioned maximum-production anchor, about 1e-8 elsewhere)."""
-    from trenchopt import pareto
+    from trenchopt.sizing import problem as nlp
     from trenchopt.sizing.problem import NEWTON_STATUS, SizingProblem
 
     study = reference_front(objectives)
     fast = compute_front(study, objectives, 12, progress=False, refine=0)
-    pareto._PROBLEMS.clear()
-    monkeypatch.setattr(pareto, "SizingProblem", lambda *a, **k: SizingProblem(*a, newton=False, **k))
+    nlp._BUILT.clear()
+    monkeypatch.setattr(nlp, "SizingProblem", lambda *a, **k: SizingProblem(*a, newton=False, **k))
     slow = compute_front(study, objectives, 12, progress=False, refine=0)
-    pareto._PROBLEMS.clear()
+    nlp._BUILT.clear()
     assert len(fast.results) == len(slow.results) == 14  # two anchors, twelve grid points
     for a, b in zip(fast.eps, slow.eps):  # the grid between the anchors, which agree to 1e-6
         assert a.keys() == b.keys() and all(a[k] == pytest.approx(b[k], rel=1e-6) for k in a)

@@ -34,15 +34,13 @@ from .errors import InputError
 from .execution import Outcome, run_cases
 from .interrupts import check as check_interrupted
 from .scenarios import Scenario, route_length, scenario_study
-from .sizing.problem import SizingProblem
+from .sizing.problem import SizingProblem, built
 from .sizing.result import SizingResult
 from .sizing.solve import optimize
 from .study import Study
 
 # Outputs every row carries (SI), after the design variables.
 KEY_OUTPUTS = ("mass", "M_b", "T_act", "d", "vdot", "P_T", "E_s", "u_t", "H", "D_p", "V", "T", "f_theta_max", "e")
-_PROBLEMS: dict[tuple, SizingProblem] = {}  # per process: the NLP of each study it has sized (the last few)
-KEEP_PROBLEMS = 8
 
 
 @dataclass(frozen=True)
@@ -69,12 +67,7 @@ def scenario_problem(study: Study, scenario_study_: Study) -> SizingProblem:
     `scenario_study_`, one of its scenarios: the same CasADi functions and solvers, the
     scenario's parameter vector as its default (``p0``) and the scenario's study (hash, name).
     Scaling is the base study's, so the result does not depend on which scenario came first."""
-    key = (study.hash, study.objective)
-    problem = _PROBLEMS.get(key)
-    if problem is None:
-        while len(_PROBLEMS) >= KEEP_PROBLEMS:  # a long-lived process (a notebook) sizing many studies
-            _PROBLEMS.pop(next(iter(_PROBLEMS)))
-        problem = _PROBLEMS[key] = SizingProblem(study)
+    problem = built(study)
     try:
         return problem.with_study(scenario_study_)
     except ValueError:

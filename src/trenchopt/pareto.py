@@ -27,7 +27,7 @@ REFINE_RESOLUTION = 0.05  # a wider gap between neighbouring front points (norma
 JUMP = 1e-3  # a gap narrower than this (of the bounded objective's span) that stays wide is a jump
 NON_DOMINANCE_RTOL = 1e-7  # objectives closer than this (relative) are equal: the solver's tolerance
 DEGENERATE_SPAN = 0.02  # an objective that changes less than this (relative) along the front: no knee
-from .sizing.problem import NLPSolution, SizingProblem
+from .sizing.problem import NLPSolution, built
 from .sizing.result import SizingResult
 from .sizing.solve import solve_lexicographic
 from .storage.checkpoint import Checkpoint, EntryError
@@ -246,7 +246,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     # the study's own objectives break ties: they set the continuous variables (T_act, say) that
     # the front's objectives leave free, at each point's integer choice
     ties = tuple(o for o in study.objective if o not in objectives)
-    problem = _front_problem(study, objectives + ties)
+    problem = built(study, objectives + ties)
     record = _Checkpoint(checkpoint, study, objectives, points, resume, restart, refine=(refine, resolution))
     results: dict[int, SizingResult] = {}
     solutions: dict[int, NLPSolution] = {}  # point -> its final NLP solution (of this run or the checkpoint)
@@ -323,7 +323,6 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
 
 
 SEGMENT = 8  # sweep points walked in a row: the unit of parallel work (fixed, so the starts do not depend on workers)
-_PROBLEMS: dict = {}  # (study hash, objectives) -> SizingProblem: built once per process
 
 
 def check_anchors(anchors: Sequence, objectives: Sequence[str], of: str = "the study") -> None:
@@ -337,15 +336,6 @@ def check_anchors(anchors: Sequence, objectives: Sequence[str], of: str = "the s
         where = "" if of == "the study" else f" of {of.removeprefix('the ')}"
         raise error(f"front {list(objectives)}{where}: the anchor optimum of {objectives[failed[0]]} is "
                     f"{r.status} ({why}); {of} has no front")
-
-
-def _front_problem(study: Study, objectives: tuple[str, ...]) -> SizingProblem:
-    key = (study.hash, objectives)
-    if key not in _PROBLEMS:
-        if len(_PROBLEMS) >= 4:  # a notebook computing many fronts
-            _PROBLEMS.pop(next(iter(_PROBLEMS)))
-        _PROBLEMS[key] = SizingProblem(study, objectives)
-    return _PROBLEMS[key]
 
 
 def _integers(study: Study, result: SizingResult) -> dict | None:
@@ -374,7 +364,7 @@ def _run_chains(shared, chains, seed, live_seeds: bool, record, results, solutio
             if stored is not None:
                 finished(i, kind, eps, *stored, fresh=False)
                 continue
-            r, sol = _solve_point(_front_problem(shared[0], shared[1] + shared[2]), shared, eps, *seed(i))
+            r, sol = _solve_point(built(shared[0], shared[1] + shared[2]), shared, eps, *seed(i))
             finished(i, kind, eps, r, sol, fresh=True)
         return
     cases = [(points, seed(points[0][0])) for points in chains]
@@ -404,7 +394,7 @@ def _chain_case(shared, case) -> list:
 
 def _walk_chain(shared, points, first, finished) -> None:
     study, objectives, ties, method, others = shared
-    problem = _front_problem(study, objectives + ties)
+    problem = built(study, objectives + ties)
     incumbent, start = first
     for i, kind, eps, stored in points:
         if stored is not None:

@@ -13,11 +13,12 @@ unresolved (an integer choice), and the result says how many there were.
 """
 from __future__ import annotations
 
+import functools
 import heapq
 import itertools
 import math
 from collections import Counter
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,6 +46,7 @@ class IntegerOptimum:
     unresolved: list[dict] = field(default_factory=list)  # integer choices no start could solve
     elastic: IntegerOptimum | None = None  # the elastic search that checked a failed search (if one did)
     roots: dict = field(default_factory=dict)  # region of R (lo, hi) -> its root's solution (branch-and-bound)
+    empty_regions: set = field(default_factory=set)  # regions of R whose root is infeasible (branch-and-bound)
 
     def record(self, sol: NLPSolution) -> NLPSolution:
         self.statuses[sol.status] += 1
@@ -132,8 +134,8 @@ def enumerate_integers(problem: SizingProblem, weights: Mapping[str, float], eps
     return result
 
 
-def root_starts(problem: SizingProblem, start: NLPSolution | None,
-                extra_starts: Sequence[NLPSolution] = ()) -> list[tuple[NLPSolution | None, dict]]:
+def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts: Sequence[NLPSolution] = (),
+                empty_regions: Collection[tuple] = ()) -> list[tuple[NLPSolution | None, dict]]:
     """Where the root of a search is solved from, each with its region of the drum radius (a
     box on R, or {} for the whole range): the given start, a front's other anchors and the
     study's cold start on the whole range, then the cold start in each of R_REGIONS log-spaced
@@ -151,13 +153,14 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None,
         edges = var.lower * (var.upper / var.lower) ** (np.arange(R_REGIONS + 1) / R_REGIONS)
         before = (start.roots if start is not None else None) or {}
         starts += [(before.get((float(lo), float(hi))), {"R": (float(lo), float(hi))})
-                   for lo, hi in zip(edges, edges[1:])]
+                   for lo, hi in zip(edges, edges[1:]) if (float(lo), float(hi)) not in empty_regions]
     return starts
 
 
 def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=None, elastic=False,
                      start: NLPSolution | None = None, extra_starts: Sequence[NLPSolution] = (),
-                     incumbent: Mapping[str, int] | None = None) -> IntegerOptimum:
+                     incumbent: Mapping[str, int] | None = None, empty_regions: Collection[tuple] = (),
+                     sliver: bool = False) -> IntegerOptimum:
     """Best-first branch-and-bound over m and n, each node an Ipopt solve of the relaxation on its box.
 
     A node is pruned when its relaxation is infeasible or no better than the incumbent; the
@@ -170,20 +173,25 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     from the start. A node whose solve fails
     from every start (not as infeasible) is split without a bound, down to its integer
     choices, which are counted as unresolved if they fail too.
+
+    empty_regions: intervals of R that an earlier lexicographic stage found empty under the
+    bounds `eps` now puts on its objective (its root there infeasible, or its relaxation's
+    optimum above the bound): not searched. sliver: the search is such a later stage, held
+    by an epsilon a hair above the earlier optimum; a warm solve that Newton cannot take keeps
+    Ipopt's warm start (see SizingProblem.solve).
     """
     names = integer_names(problem)
     result = IntegerOptimum(None, {})
+    node = functools.partial(solve_node, problem, result, weights=weights, eps=eps, elastic=elastic, sliver=sliver)
     if not names:  # one continuous problem: the best of its basins
         sol, held = None, False
-        for k, (other, region) in enumerate(root_starts(problem, start, extra_starts)):
-            alt = solve_node(problem, result, other, thorough=k == 0, weights=weights, box=region or None, eps=eps,
-                             elastic=elastic)
-            if region and alt.success:
-                result.roots[region["R"]] = alt
+        for k, (other, region) in enumerate(root_starts(problem, start, extra_starts, empty_regions)):
+            alt = node(other, thorough=k == 0, box=region or None)
+            _record_root(result, region, alt)
             if sol is None or (alt.success and (not sol.success or alt.f < sol.f - _tie(sol.f))):
                 sol, held = alt, bool(region)
         if held:  # the best is a region's: on the whole range of R from its point (as a leaf below)
-            whole = solve_node(problem, result, sol, weights=weights, eps=eps, elastic=elastic)
+            whole = node(sol)
             if whole.success and whole.f <= sol.f + _tie(sol.f):
                 sol = whole
         result.nodes = 1
@@ -198,23 +206,20 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     # basin it lands in is searched as a tree of its own, children starting from their parent:
     # a start carried along a front must not hold the search in a basin that is no longer the
     # best, and the integer optimum may lie in a basin whose relaxation is not the lowest
-    kw = dict(weights=weights, box=root, eps=eps, elastic=elastic)
     basins: list[tuple[NLPSolution, dict]] = []  # (root solution, its region of R)
     failure = None
-    for k, (other, region) in enumerate(root_starts(problem, start, extra_starts)):
-        sol = solve_node(problem, result, other, thorough=k == 0, **{**kw, "box": {**root, **region}})
+    for k, (other, region) in enumerate(root_starts(problem, start, extra_starts, empty_regions)):
+        sol = node(other, thorough=k == 0, box={**root, **region})
+        _record_root(result, region, sol)
         if not sol.success:
             failure = failure if failure is not None and sol.status == INFEASIBLE else sol
             continue
-        if region:
-            result.roots[region["R"]] = sol
-        if not any(_same_basin(problem, sol, b) for b, _ in basins):
+        if not any(_same_basin(problem, sol, b) or (r == region and _same_value(sol, b)) for b, r in basins):
             basins.append((sol, region))
     if incumbent:  # a front's previous choice, from its own start and from the best root's basin
         firsts = [start] + [b for b, _ in sorted(basins, key=lambda b: b[0].f)[:1]]
         for first_start in firsts:
-            first = solve_node(problem, result, first_start, weights=weights, fixed=dict(incumbent), eps=eps,
-                               elastic=elastic)
+            first = node(first_start, fixed=dict(incumbent))
             if first.success and first.f < best - _tie(best):
                 best, result.solution, result.integers = first.f, first, dict(incumbent)
     heap = ([(b.f, next(counter), root, None, b, region) for b, region in basins]
@@ -225,8 +230,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             continue
         fixed = {k: lo for k, (lo, hi) in box.items() if lo == hi}
         free = {k: b for k, b in box.items() if b[0] != b[1]}
-        kw = dict(weights=weights, fixed=fixed, box={**free, **region}, eps=eps, elastic=elastic)
-        sol = presolved if presolved is not None else solve_node(problem, result, parent, **kw)
+        sol = presolved if presolved is not None else node(parent, fixed=fixed, box={**free, **region})
         result.nodes += 1
         if not sol.success:
             if sol.status == INFEASIBLE:
@@ -246,12 +250,11 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         fractional = {k: abs(v - round(v)) for k, v in values.items() if abs(v - round(v)) > INTEGRAL}
         if not fractional:
             choice = {k: int(round(v)) for k, v in values.items()}
-            exact = sol if not free else solve_node(problem, result, sol, weights=weights, fixed=choice, box=region,
-                                                    eps=eps, elastic=elastic)
+            exact = sol if not free else node(sol, fixed=choice, box=region)
             if region and exact.success:
                 # the region's choice on the whole range of R, from its point: a point held by the
                 # region's edge (a bound the study does not have) moves on to the study's optimum
-                whole = solve_node(problem, result, exact, weights=weights, fixed=choice, eps=eps, elastic=elastic)
+                whole = node(exact, fixed=choice)
                 if whole.success and whole.f <= exact.f + _tie(exact.f):
                     exact = whole
             if exact.success and exact.f < best - _tie(best):
@@ -268,10 +271,27 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     return result
 
 
+def _record_root(result: IntegerOptimum, region: dict, sol: NLPSolution) -> None:
+    """Keep a region's root: its solution (where the next point of a front starts the region),
+    or that the region is empty (its relaxation infeasible: so is any later, tighter stage)."""
+    if not region:
+        return
+    if sol.success:
+        result.roots[region["R"]] = sol
+    elif sol.status == INFEASIBLE:
+        result.empty_regions.add(region["R"])
+
+
 def _same_basin(problem: SizingProblem, a: NLPSolution, b: NLPSolution) -> bool:
     """Two solutions of one relaxation are the same local optimum: the same value and point."""
     n = problem.n_vars
     return abs(a.f - b.f) <= _tie(a.f) and bool(np.allclose(a.z[:n], b.z[:n], rtol=1e-5, atol=1e-7))
+
+
+def _same_value(a: NLPSolution, b: NLPSolution) -> bool:
+    """Two roots of one region's relaxation with the same optimum value: one flat valley (the
+    relaxation is flat in m, n and the variables the objective leaves free), searched once."""
+    return abs(a.f - b.f) <= _tie(a.f)
 
 
 def _tie(best: float) -> float:

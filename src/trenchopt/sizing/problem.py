@@ -24,6 +24,7 @@ minimised) is a second NLP, built on first use, so that ordinary solves carry no
 from __future__ import annotations
 
 import copy
+import json
 import math
 import time
 from collections.abc import Mapping, Sequence
@@ -466,3 +467,23 @@ def _scale(lower: float, upper: float) -> float:
 def _magnitude(a: float, b: float) -> float:
     m = max(abs(a), abs(b))
     return m if math.isfinite(m) and m > 1e-12 else 1.0
+
+
+_BUILT: dict[tuple, SizingProblem] = {}  # per process: the NLPs of the last studies sized
+KEEP_BUILT = 8
+
+
+def built(study: Study, objectives: Sequence[str] | None = None) -> SizingProblem:
+    """The NLP of `study` over `objectives` (default: the study's), built once per process and
+    kept for the last KEEP_BUILT studies: a notebook that sizes a study again, a front's points,
+    a batch's cases. Keyed by the study's whole content (its parameters, variables, limits,
+    rows and objective, as written by to_dict), so a study that differs in any value gets an
+    NLP of its own: a result never depends on what was sized before it."""
+    objectives = tuple(dict.fromkeys(objectives or study.objective))
+    key = (study.name, json.dumps(study.to_dict(), sort_keys=True, default=str), objectives)
+    problem = _BUILT.get(key)
+    if problem is None:
+        while len(_BUILT) >= KEEP_BUILT:
+            _BUILT.pop(next(iter(_BUILT)))
+        problem = _BUILT[key] = SizingProblem(study, objectives)
+    return problem

@@ -16,7 +16,7 @@ from ..study import Study
 from ..constraints import Row, rows_of
 from ..expressions import defined_values
 from .integer import IntegerOptimum, branch_and_bound, enumerate_integers
-from .problem import NLPSolution, SizingProblem
+from .problem import NLPSolution, SizingProblem, built
 from .margins import fails, relative_of
 from .relax import diagnose, elastic_search, feasible_choices, is_feasible
 from .result import ConstraintResult, SizingResult
@@ -45,17 +45,19 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
     if method not in METHODS:
         raise InputError(f"method={method!r}: valid are {', '.join(METHODS)}")
     t0 = time.perf_counter()
-    problem = problem or SizingProblem(study, objective)
+    problem = problem or built(study, objective)
     search = METHODS[method]
     bounds: dict[str, float] = dict(eps or {})
     stages: list[IntegerOptimum] = []
     names: list[str] = []
     candidates = None
+    empty: set[tuple] = set()  # regions of R an earlier stage found empty under the bounds it set
     for name in objective:
         if stages and _bound_tight(problem, stages[-1].solution, name, eps):
             continue  # on its epsilon with a positive multiplier: this stage would return the same point
         options = ({"candidates": candidates} if method == "enumerate"
-                   else {"start": start, "extra_starts": extra_starts, "incumbent": incumbent})
+                   else {"start": start, "extra_starts": extra_starts, "incumbent": incumbent,
+                         "empty_regions": frozenset(empty), "sliver": bool(stages)})
         stage = search(problem, {name: 1.0}, eps=dict(bounds) or None, **options)
         if stage.solution is None and not stages:  # nothing found: is the study feasible after all?
             elastic = elastic_search(problem, method, dict(bounds) or None)
@@ -74,6 +76,10 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
         value = stage.solution.f * scale
         bounds[name] = min(bounds.get(name, math.inf), value + LEXICOGRAPHIC_RTOL * max(abs(value), 1e-12))
         start = stage.solution
+        # a region whose relaxation was infeasible, or whose optimum exceeds the bound now set on
+        # this objective, holds no point of the later stages (as a subtree whose bound exceeds
+        # the incumbent holds no better point)
+        empty |= stage.empty_regions | {r for r, root in stage.roots.items() if root.f * scale > bounds[name]}
         # exhaustive: the next stage need only visit the choices that met this optimum
         candidates = {c: s for c, s in stage.evaluated.items() if s.f * scale <= bounds[name]}
     solver = _solver_stats(problem, method, stages)
