@@ -45,7 +45,7 @@ class IntegerOptimum:
     retried: int = 0  # nodes that needed another start after a failed solve
     unresolved: list[dict] = field(default_factory=list)  # integer choices no start could solve
     elastic: IntegerOptimum | None = None  # the elastic search that checked a failed search (if one did)
-    roots: dict = field(default_factory=dict)  # region of R (lo, hi) -> its root's solution (branch-and-bound)
+    roots: dict = field(default_factory=dict)  # region of R (lo, hi), or None (the cold start) -> its root's solution
     empty_regions: set = field(default_factory=set)  # regions of R whose root is infeasible (branch-and-bound)
 
     def record(self, sol: NLPSolution) -> NLPSolution:
@@ -101,9 +101,11 @@ def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolutio
 
 def enumerate_integers(problem: SizingProblem, weights: Mapping[str, float], eps=None, elastic=False,
                        candidates: Mapping[tuple, NLPSolution] | None = None) -> IntegerOptimum:
-    """Solve every integer choice in the study's bounds, each from the study's cold start and
-    from drums across the radius range (the continuous problem at one choice has more than one
-    basin: one start alone can miss the better one), the best kept.
+    """Solve every integer choice in the study's bounds, each from the study's cold start, from
+    drums across the radius range and in each of the R_REGIONS intervals of R (the continuous
+    problem at one choice has more than one basin: one start alone can miss the better one;
+    member 20 of the random family on m, n <= 8 weighs 17.10 t from those starts alone against
+    16.75 t in the small drums' basin), the best kept.
 
     candidates: only these choices, each hot-started from its own solution (a lexicographic
     stage needs only the choices that met the earlier stages' optimum).
@@ -118,11 +120,16 @@ def enumerate_integers(problem: SizingProblem, weights: Mapping[str, float], eps
         own = candidates[choice] if candidates is not None else None
         sol = solve_node(problem, result, own, weights=weights, fixed=fixed, eps=eps, elastic=elastic)
         if own is None and sol.success:
+            kw = dict(weights=weights, fixed=fixed, eps=eps, elastic=elastic)
             for other in problem.alternative_starts():
-                alt = result.record(problem.solve(start=other, hot=False, weights=weights, fixed=fixed, eps=eps,
-                                                  elastic=elastic))
+                alt = result.record(problem.solve(start=other, hot=False, **kw))
                 if alt.success and alt.f < sol.f - _tie(sol.f):
                     sol = alt
+            for region in r_regions(problem):  # each basin in R, as branch-and-bound's roots
+                alt = result.record(problem.solve(box={"R": region}, **kw))
+                if alt.success and alt.f < sol.f - _tie(sol.f):
+                    whole = result.record(problem.solve(start=alt, **kw))  # off the region's edge
+                    sol = whole if whole.success and whole.f <= alt.f + _tie(alt.f) else alt
         result.nodes += 1
         if not sol.success:
             if sol.status != INFEASIBLE:
@@ -135,32 +142,42 @@ def enumerate_integers(problem: SizingProblem, weights: Mapping[str, float], eps
 
 
 def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts: Sequence[NLPSolution] = (),
-                empty_regions: Collection[tuple] = ()) -> list[tuple[NLPSolution | None, dict]]:
+                empty_regions: Collection[tuple] = ()) -> list[tuple[NLPSolution | None, dict, object]]:
     """Where the root of a search is solved from, each with its region of the drum radius (a
-    box on R, or {} for the whole range): the given start, a front's other anchors and the
-    study's cold start on the whole range, then the cold start in each of R_REGIONS log-spaced
-    intervals of R (from the start's own root in that region, along a front, else cold). The
-    physics has more than one basin in R (two on the reference study, R
-    near 0.17 m and 0.25 m) and a start can land in the worse one at the root and in every node
-    below it: in the random family (studies/random_family.py), branch-and-bound without the
-    regions missed 3 of 120 optima by up to 2 % (16.97 t against 16.75 t), each in the basin
-    of the small drums. A region's tree keeps its R interval, so its relaxations stay in its
-    basin; the optimum is the best over the regions."""
-    starts: list[tuple[NLPSolution | None, dict]] = [(s, {}) for s in
-                                                     [start, *extra_starts, *([None] if start is not None else [])]]
-    var = problem.study.variables.get("R")
-    if var is not None and var.upper > var.lower > 0:
-        edges = var.lower * (var.upper / var.lower) ** (np.arange(R_REGIONS + 1) / R_REGIONS)
-        before = (start.roots if start is not None else None) or {}
-        starts += [(before.get((float(lo), float(hi))), {"R": (float(lo), float(hi))})
-                   for lo, hi in zip(edges, edges[1:]) if (float(lo), float(hi)) not in empty_regions]
+    box on R, or {} for the whole range) and the key its solution is kept under in
+    IntegerOptimum.roots (False: not kept): the given start, a front's other anchors and the
+    study's cold start (key None) on the whole range, then the cold start in each of R_REGIONS
+    log-spaced intervals of R (key: the interval). A start that carries roots (``start.roots``:
+    the previous point of a front, or the stage before in a lexicographic search) starts each
+    of them where that root ended. The physics has more than one basin in R (two on the
+    reference study, R near 0.17 m and 0.25 m) and a start can land in the worse one at the
+    root and in every node below it: in the random family (studies/random_family.py),
+    branch-and-bound without the regions missed 3 of 120 optima by up to 2 % (16.97 t against
+    16.75 t), each in the basin of the small drums. A region's tree keeps its R interval, so
+    its relaxations stay in its basin; the optimum is the best over the regions."""
+    before = (start.roots if start is not None else None) or {}
+    if start is None:
+        starts: list[tuple[NLPSolution | None, dict, object]] = [(None, {}, None)]
+    else:
+        starts = [(start, {}, False), *((s, {}, False) for s in extra_starts), (before.get(None), {}, None)]
+    starts += [(before.get(region), {"R": region}, region) for region in r_regions(problem)
+               if region not in empty_regions]
     return starts
+
+
+def r_regions(problem: SizingProblem) -> list[tuple[float, float]]:
+    """The R_REGIONS log-spaced intervals (lo, hi) of the drum radius's range (none if R is not free)."""
+    var = problem.study.variables.get("R")
+    if var is None or not var.upper > var.lower > 0:
+        return []
+    edges = var.lower * (var.upper / var.lower) ** (np.arange(R_REGIONS + 1) / R_REGIONS)
+    return [(float(lo), float(hi)) for lo, hi in zip(edges, edges[1:])]
 
 
 def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=None, elastic=False,
                      start: NLPSolution | None = None, extra_starts: Sequence[NLPSolution] = (),
                      incumbent: Mapping[str, int] | None = None, empty_regions: Collection[tuple] = (),
-                     sliver: bool = False) -> IntegerOptimum:
+                     sliver: bool = False, earlier: tuple | None = None) -> IntegerOptimum:
     """Best-first branch-and-bound over m and n, each node an Ipopt solve of the relaxation on its box.
 
     A node is pruned when its relaxation is infeasible or no better than the incumbent; the
@@ -178,16 +195,20 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     bounds `eps` now puts on its objective (its root there infeasible, or its relaxation's
     optimum above the bound): not searched. sliver: the search is such a later stage, held
     by an epsilon a hair above the earlier optimum; a warm solve that Newton cannot take keeps
-    Ipopt's warm start (see SizingProblem.solve).
+    Ipopt's warm start (see SizingProblem.solve). earlier: (name, eps, limit) of that earlier
+    stage: its objective, the bounds it was minimised under and the bound it now has (scaled as
+    its objective): a child whose least value of it exceeds the limit (or which is infeasible
+    under the earlier bounds) is pruned before the regular solve, which would have to prove
+    the child infeasible.
     """
     names = integer_names(problem)
     result = IntegerOptimum(None, {})
     node = functools.partial(solve_node, problem, result, weights=weights, eps=eps, elastic=elastic, sliver=sliver)
     if not names:  # one continuous problem: the best of its basins
         sol, held = None, False
-        for k, (other, region) in enumerate(root_starts(problem, start, extra_starts, empty_regions)):
+        for k, (other, region, key) in enumerate(root_starts(problem, start, extra_starts, empty_regions)):
             alt = node(other, thorough=k == 0, box=region or None)
-            _record_root(result, region, alt)
+            _record_root(result, key, alt)
             if sol is None or (alt.success and (not sol.success or alt.f < sol.f - _tie(sol.f))):
                 sol, held = alt, bool(region)
         if held:  # the best is a region's: on the whole range of R from its point (as a leaf below)
@@ -208,9 +229,9 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     # best, and the integer optimum may lie in a basin whose relaxation is not the lowest
     basins: list[tuple[NLPSolution, dict]] = []  # (root solution, its region of R)
     failure = None
-    for k, (other, region) in enumerate(root_starts(problem, start, extra_starts, empty_regions)):
+    for k, (other, region, key) in enumerate(root_starts(problem, start, extra_starts, empty_regions)):
         sol = node(other, thorough=k == 0, box={**root, **region})
-        _record_root(result, region, sol)
+        _record_root(result, key, sol)
         if not sol.success:
             failure = failure if failure is not None and sol.status == INFEASIBLE else sol
             continue
@@ -230,6 +251,10 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             continue
         fixed = {k: lo for k, (lo, hi) in box.items() if lo == hi}
         free = {k: b for k, b in box.items() if b[0] != b[1]}
+        if earlier is not None and presolved is None and _exceeds_earlier(problem, result, earlier, parent, elastic,
+                                                                          fixed=fixed, box={**free, **region}):
+            result.nodes += 1
+            continue  # pruned: infeasible (nothing in the box meets the earlier stage's optimum)
         sol = presolved if presolved is not None else node(parent, fixed=fixed, box={**free, **region})
         result.nodes += 1
         if not sol.success:
@@ -271,15 +296,27 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     return result
 
 
-def _record_root(result: IntegerOptimum, region: dict, sol: NLPSolution) -> None:
-    """Keep a region's root: its solution (where the next point of a front starts the region),
-    or that the region is empty (its relaxation infeasible: so is any later, tighter stage)."""
-    if not region:
+def _exceeds_earlier(problem, result, earlier, start, elastic, **box) -> bool:
+    """The box holds no point within an earlier stage's limit: that stage's objective,
+    minimised on it under that stage's bounds, stays above the limit, or is infeasible."""
+    name, eps, limit = earlier
+    check = solve_node(problem, result, start, weights={name: 1.0}, eps=eps, elastic=elastic, **box)
+    if check.success:
+        return check.f > limit + _tie(limit)
+    return check.status == INFEASIBLE
+
+
+def _record_root(result: IntegerOptimum, key, sol: NLPSolution) -> None:
+    """Keep a root under its key (a region of R, or None for the cold start on the whole range;
+    False: not kept): its solution, where the next stage of a lexicographic search starts it
+    (and the next point of a front each region), or that its region is empty (its relaxation
+    infeasible: so is any later, tighter stage's)."""
+    if key is False:
         return
     if sol.success:
-        result.roots[region["R"]] = sol
-    elif sol.status == INFEASIBLE:
-        result.empty_regions.add(region["R"])
+        result.roots[key] = sol
+    elif sol.status == INFEASIBLE and key is not None:
+        result.empty_regions.add(key)
 
 
 def _same_basin(problem: SizingProblem, a: NLPSolution, b: NLPSolution) -> bool:

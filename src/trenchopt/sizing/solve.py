@@ -52,12 +52,13 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
     names: list[str] = []
     candidates = None
     empty: set[tuple] = set()  # regions of R an earlier stage found empty under the bounds it set
+    earlier = None  # (objective, its eps, its limit scaled) of the stage before
     for name in objective:
         if stages and _bound_tight(problem, stages[-1].solution, name, eps):
             continue  # on its epsilon with a positive multiplier: this stage would return the same point
         options = ({"candidates": candidates} if method == "enumerate"
                    else {"start": start, "extra_starts": extra_starts, "incumbent": incumbent,
-                         "empty_regions": frozenset(empty), "sliver": bool(stages)})
+                         "empty_regions": frozenset(empty), "sliver": bool(stages), "earlier": earlier})
         stage = search(problem, {name: 1.0}, eps=dict(bounds) or None, **options)
         if stage.solution is None and not stages:  # nothing found: is the study feasible after all?
             elastic = elastic_search(problem, method, dict(bounds) or None)
@@ -74,12 +75,19 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
             break
         scale = problem.objective_scale[problem.objectives.index(name)]
         value = stage.solution.f * scale
+        eps_before = dict(bounds) or None
         bounds[name] = min(bounds.get(name, math.inf), value + LEXICOGRAPHIC_RTOL * max(abs(value), 1e-12))
-        start = stage.solution
+        earlier = (name, eps_before, bounds[name] / scale)
         # a region whose relaxation was infeasible, or whose optimum exceeds the bound now set on
         # this objective, holds no point of the later stages (as a subtree whose bound exceeds
         # the incumbent holds no better point)
-        empty |= stage.empty_regions | {r for r, root in stage.roots.items() if root.f * scale > bounds[name]}
+        empty |= stage.empty_regions | {r for r, root in stage.roots.items()
+                                        if r is not None and root.f * scale > bounds[name]}
+        # the next stage starts each root where this one's ended, if that is within the bound
+        # now set (the cold start's root, say, at the optimum: the next stage starts in the thin
+        # set of this one's optima instead of from cold)
+        roots = {r: root for r, root in stage.roots.items() if root.f * scale <= bounds[name]}
+        start = dataclasses.replace(stage.solution, roots=roots)
         # exhaustive: the next stage need only visit the choices that met this optimum
         candidates = {c: s for c, s in stage.evaluated.items() if s.f * scale <= bounds[name]}
     solver = _solver_stats(problem, method, stages)
@@ -118,8 +126,9 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
         notes.append("multipliers from the first stage's integer choice")
     result = _result(problem, study, objective, final, primary, solver, notes)
     result.solver["wall_time"] = time.perf_counter() - t0
-    if stages[0].roots:  # where the next search along a front starts its regions of R
-        final = dataclasses.replace(final, roots=dict(stages[0].roots))
+    regions = {r: root for r, root in stages[0].roots.items() if r is not None}
+    if regions:  # where the next search along a front starts its regions of R (the cold start stays cold)
+        final = dataclasses.replace(final, roots=regions)
     return result, final
 
 
