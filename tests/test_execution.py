@@ -103,3 +103,50 @@ def test_a_worker_that_dies_fails_its_cases_without_crashing_the_run():
     assert not outcomes[3].ok and "worker process died" in outcomes[3].error
     assert all(o.value == i for i, o in enumerate(outcomes) if o.ok)
     assert set(multiprocessing.active_children()) <= before
+
+
+def test_a_run_killed_by_sigkill_leaves_no_worker_behind(tmp_path):
+    """kill -9 of a run with a pool: nothing ends its workers for it (the pool's queues keep
+    them waiting forever), so each worker watches the run and exits once it is gone."""
+    import signal
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = tmp_path / "run.py"
+    script.write_text(
+        "import sys\n"
+        f"sys.path.insert(0, {str(Path(__file__).parent)!r})\n"
+        "import execution_cases as cases\n"
+        "from trenchopt.execution import run_cases\n"
+        "if __name__ == '__main__':\n"
+        "    run_cases(cases.slow, list(range(400)), shared=0.05, workers=2, chunksize=1,\n"
+        "              on_outcome=lambda o: print(o.value, flush=True))\n")
+    run = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    workers = set()
+    while len(workers) < 2:  # both workers have answered: their pids
+        workers.add(int(run.stdout.readline()))
+    run.send_signal(signal.SIGKILL)
+    run.wait()
+    deadline = time.time() + 10
+    alive = workers
+    while alive and time.time() < deadline:
+        time.sleep(0.1)
+        alive = {pid for pid in workers if _running(pid)}
+    assert not alive, f"workers {sorted(alive)} outlived the run"
+
+
+def _running(pid: int) -> bool:
+    import os
+
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] != "Z"  # a zombie has ended
+    except FileNotFoundError:
+        return False
+    except OSError:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True

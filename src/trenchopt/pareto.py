@@ -227,7 +227,11 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     records, `restart` discards it (without either, an unfinished checkpoint is not overwritten:
     an InputError says so; a finished one of the same front is read back, not recomputed).
     order: the sweep points' indices (0 .. points-1) in the order to compute them (default: in
-    order); every point's result is the same whatever the order, to the solver's tolerance.
+    order); every point's objective values are the same whatever the order, to the solver's
+    tolerance. Where several integer choices tie in the front's objectives (the least mass set
+    by a floor such as the carrier's), which of them a point reports, and so the tie-breaking
+    objectives' values at it (T_act), can depend on the order; the default order, a resumed
+    run and any number of workers give the same points.
     refine: after the grid, at most this many more points (default: the study's [pareto] refine,
     else `points`), each halving a gap wider than `resolution` between neighbours in normalised
     objectives (a bend the grid cut short); two-objective fronts only. 0 turns refinement off.
