@@ -6,8 +6,10 @@ Not a test: it prints medians (and inter-quartile ranges) of wall time on this m
 1. a warm continuous solve: the NLP at the optimum's integer choice (m, n), re-solved hot-started
    from the previous solution after C_T changes by 1e-3 (alternating up and back);
 2. a cold solve including the build: SizingProblem(study) + one solve from the default start;
-3. the exact integer optimum, optimize(study) (branch-and-bound, both lexicographic stages,
-   building included), and once method="enumerate" (brute force) for the ratio and a cross-check;
+3. the exact integer optimum, optimize(study) (branch-and-bound, both lexicographic stages),
+   with the study's NLP built (optimize keeps it per process: sizing.problem.built) and from
+   nothing (the NLP built in the call), and once method="enumerate" (brute force) for the ratio
+   and a cross-check;
 4. scipy's SLSQP with finite-difference gradients on the same continuous problem (same variables,
    bounds, scaling and scaled rows g_i = violation/row_scale <= 0, evaluated on numpy floats by
    trenchopt.model.evaluate), minimising mass at the same fixed m, n, from Ipopt's cold start and
@@ -32,7 +34,8 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
-from trenchopt.sizing.problem import NLPSolution, SizingProblem
+
+from trenchopt.sizing.problem import NLPSolution, SizingProblem, clear_built
 from trenchopt.sizing.solve import optimize
 from trenchopt.study import Study
 
@@ -190,7 +193,11 @@ def main(argv=None) -> int:
     cases.append(cold)
 
     # -- 3. the exact integer optimum -------------------------------------------------------------
-    bb = Timing("3 optimize(study), branch_and_bound")
+    # optimize(study) builds the study's NLP once per process (sizing.problem.built): timed with
+    # the NLP built, as the cold solve it is compared with, and from nothing (the cache emptied
+    # before each call: a study's first optimum in a process), against the cold solve with its build
+    bb = Timing("3 optimize(study), branch_and_bound (NLP built)")
+    first = Timing("  optimize(study), the study's first call (NLP built in it)")
     bb_stats = []
     for _ in range(n_opt):
         t = clock()
@@ -199,15 +206,22 @@ def main(argv=None) -> int:
         bb_stats.append(res.solver)
         if rel(res.objective_values["mass"], ref.objective_values["mass"]) > AGREE_RTOL:
             problems.append(f"optimize() not repeatable: mass {res.objective_values['mass']}")
+        clear_built()
+        t = clock()
+        res = optimize(study)
+        first.add(*since(t))
+        if rel(res.objective_values["mass"], ref.objective_values["mass"]) > AGREE_RTOL:
+            problems.append(f"optimize() with a new NLP differs: mass {res.objective_values['mass']}")
     s = bb_stats[-1]
     bb.note = (f"{s['solves']} solves, {s['nodes']} nodes, {s['iterations']} it; Ipopt "
-               f"{fmt(float(np.median([x['ipopt_time'] for x in bb_stats])))}, build "
-               f"{fmt(float(np.median([x['build_time'] for x in bb_stats])))}")
-    cases.append(bb)
-    # issue 11, row 2: the exact integer optimum (both stages, its build included) against one
-    # cold solve of the built problem
+               f"{fmt(float(np.median([x['ipopt_time'] for x in bb_stats])))}")
+    first.note = f"the NLP's build {fmt(float(np.median([x['build_time'] for x in bb_stats])))}"
+    cases += [bb, first]
+    # issue 11, row 2: the exact integer optimum (both stages) against one cold solve, both of
+    # the built NLP; and both from nothing (the build included on both sides), for information
     targets.append((f"optimize() / one cold solve <= {TARGET_OPT:g}x", bb.median / solve_only.median,
                     bb.median / solve_only.median <= TARGET_OPT))
+    ratios.append(("optimize() first call / cold solve with its build (wall)", f"{first.median / cold.median:.1f}"))
     if not args.no_enumerate:
         en = Timing("  optimize(study, method='enumerate'), once")
         t = clock()

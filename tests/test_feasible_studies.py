@@ -53,6 +53,22 @@ def test_an_optimum_in_the_other_basin_equals_brute_force(seed, m_max, n_max):
     assert result.objective_values["mass"] == pytest.approx(reference.value, rel=2e-6)
 
 
+def test_both_lexicographic_stages_equal_enumeration_in_the_other_basin():
+    """Member 20 on m, n <= 8: its least mass lies in the small drums' basin (16.75 t), which
+    the enumeration missed from the cold start and three drums alone (17.10 t, R = 0.244 m).
+    Enumeration now equals the independent brute force, and branch-and-bound equals
+    enumeration in both stages: the least mass, then the least drive torque at that mass (the
+    stage that prunes by the first stage's optimum and starts from its roots)."""
+    study = member(20, m_max=8, n_max=8)
+    reference = brute_force(study)
+    exhaustive = optimize(study, method="enumerate")
+    result = optimize(study)
+    assert exhaustive.objective_values["mass"] == pytest.approx(reference.value, rel=2e-6)
+    assert exhaustive.design["R"] < 0.2  # the small drums
+    assert result.objective_values["mass"] == pytest.approx(exhaustive.objective_values["mass"], rel=2e-6)
+    assert result.objective_values["T_act"] == pytest.approx(exhaustive.objective_values["T_act"], rel=1e-5)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", range(12))
 def test_random_family_member_equals_brute_force(seed):

@@ -205,10 +205,10 @@ def test_the_newton_path_front_is_the_ipopt_front(monkeypatch, objectives):
 
     study = reference_front(objectives)
     fast = compute_front(study, objectives, 12, progress=False, refine=0)
-    nlp._BUILT.clear()
+    nlp.clear_built()
     monkeypatch.setattr(nlp, "SizingProblem", lambda *a, **k: SizingProblem(*a, newton=False, **k))
     slow = compute_front(study, objectives, 12, progress=False, refine=0)
-    nlp._BUILT.clear()
+    nlp.clear_built()
     assert len(fast.results) == len(slow.results) == 14  # two anchors, twelve grid points
     for a, b in zip(fast.eps, slow.eps):  # the grid between the anchors, which agree to 1e-6
         assert a.keys() == b.keys() and all(a[k] == pytest.approx(b[k], rel=1e-6) for k in a)

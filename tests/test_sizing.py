@@ -141,6 +141,27 @@ def test_problem_is_built_once_and_reused():
     assert list(problem._solvers) == [(False, False)] and problem._newton is newton is not None
 
 
+def test_a_study_sized_again_reuses_its_nlp_and_a_changed_one_gets_its_own():
+    """optimize keeps each study's NLP (sizing.problem.built): the same study again is the same
+    NLP and the same optimum as from a new one; a study that differs in one value (C_T, or a
+    parameter changed in place in its dict) gets an NLP of its own, and its optimum is the one
+    a newly built NLP gives: nothing sized before it shows in its result."""
+    from trenchopt.sizing.problem import built, clear_built
+
+    clear_built()
+    study = reference()
+    assert built(study) is built(reference())
+    changed = study.fix("C_T", 0.5)
+    assert built(changed) is not built(study)
+    fresh = optimize(changed, problem=SizingProblem(changed))
+    again = optimize(changed)
+    assert again.objective_values == pytest.approx(fresh.objective_values, rel=1e-9)
+    edited = reference()
+    edited.parameters["C_T"] = 0.5  # a notebook editing the mapping in place
+    assert built(edited) is not built(reference())
+    clear_built()
+
+
 def test_constraint_table_fields_and_json(ref_result):
     data = json.loads(ref_result.to_json())
     row = data["constraints"][0]

@@ -487,3 +487,8 @@ def built(study: Study, objectives: Sequence[str] | None = None) -> SizingProble
             _BUILT.pop(next(iter(_BUILT)))
         problem = _BUILT[key] = SizingProblem(study, objectives)
     return problem
+
+
+def clear_built() -> None:
+    """Forget the NLPs `built` keeps (a benchmark timing a study's first optimum, a test)."""
+    _BUILT.clear()
