@@ -160,11 +160,19 @@ def test_a_checked_design_shows_its_failures_first_and_flagged():
 
 
 def test_the_solver_appendix_explains_pruned_nodes():
-    appendix = " ".join(b.text for b in _section(cases.design_report(), "Appendix: solver").blocks
+    """Nodes Ipopt found infeasible are counted in the solver's statuses: the appendix says they
+    were pruned, not that the optimum failed (the reference optimum now prunes its infeasible
+    nodes by the earlier stage's bound, so its statuses are given three such nodes here)."""
+    import dataclasses
+
+    from trenchopt.report.design import design_report
+
+    optimum = cases.optimum()
+    statuses = {**optimum.solver["statuses"], "Infeasible_Problem_Detected": 3}
+    pruned = dataclasses.replace(optimum, solver={**optimum.solver, "statuses": statuses})
+    appendix = " ".join(b.text for b in _section(design_report(pruned, study=cases.study()), "Appendix: solver").blocks
                         if isinstance(b, Paragraph))
-    statuses = cases.optimum().solver["statuses"]
-    assert statuses.get("Infeasible_Problem_Detected", 0) > 0
-    assert f"'Infeasible_Problem_Detected' × {statuses['Infeasible_Problem_Detected']}" in appendix
+    assert "'Infeasible_Problem_Detected' × 3" in appendix
     assert "pruned" in appendix and "not a failure of the optimum" in appendix
 
 

@@ -109,8 +109,10 @@ class ActiveSetNewton:
         lam = np.where(rows != 0, lam_g0, 0.0)
         iterations = 0
         J = self._eval(z, p, lam)[2]
+        # independent once: a change below keeps it so (a row drops; a row joins whose normal is
+        # independent of the active ones, or the one its normal depends on leaves)
+        self._independent(J, lam, lam_x0, rows, bounds, lbg, ubg, lbx, ubx)
         for _ in range(MAX_CHANGES + 1):
-            self._independent(J, lam, lam_x0, rows, bounds, lbg, ubg, lbx, ubx)
             lam[rows == 0] = 0.0
             z[bounds == 1] = ubx[bounds == 1]
             z[bounds == -1] = lbx[bounds == -1]
@@ -199,28 +201,21 @@ class ActiveSetNewton:
         and its normal depends linearly on the active ones' (the dual ratio test of an active-set
         method): None if it is independent, False if no inequality can leave."""
         n = J.shape[1]
-        normals, multipliers, inequality, names = [], [], [], []
-        for i in np.flatnonzero(rows):
-            normals.append(rows[i] * J[i])
-            multipliers.append(rows[i] * lam[i])
-            inequality.append(lbg[i] != ubg[i])
-            names.append(("row", int(i)))
-        for j in np.flatnonzero(bounds):
-            e = np.zeros(n)
-            e[j] = bounds[j]
-            normals.append(e)
-            multipliers.append(bounds[j] * lam_x[j])
-            inequality.append(lbx[j] != ubx[j])
-            names.append(("bound", int(j)))
+        act_rows, act_bounds = np.flatnonzero(rows), np.flatnonzero(bounds)
+        if not len(act_rows) + len(act_bounds):
+            return None
+        N = np.zeros((n, len(act_rows) + len(act_bounds)))
+        N[:, :len(act_rows)] = (rows[act_rows, None] * J[act_rows]).T
+        N[act_bounds, len(act_rows) + np.arange(len(act_bounds))] = bounds[act_bounds]
+        multipliers = np.concatenate([rows[act_rows] * lam[act_rows], bounds[act_bounds] * lam_x[act_bounds]])
+        inequality = np.concatenate([lbg[act_rows] != ubg[act_rows], lbx[act_bounds] != ubx[act_bounds]])
+        names = [("row", int(i)) for i in act_rows] + [("bound", int(j)) for j in act_bounds]
         if kind == "row":
             entering = side * J[index]
         else:
             entering = np.zeros(n)
             entering[index] = side
-        if not normals:
-            return None
-        N = np.array(normals).T  # independent columns (see _independent): QR least squares
-        if N.shape[1] <= N.shape[0]:
+        if N.shape[1] <= N.shape[0]:  # independent columns (see _independent): QR least squares
             _, solution, info = lapack.dgels(N, entering[:, None])
             alpha = solution[: N.shape[1], 0] if info == 0 else np.full(N.shape[1], np.nan)
         else:
@@ -229,11 +224,11 @@ class ActiveSetNewton:
             return False
         if np.linalg.norm(N @ alpha - entering) > 1e-9 * max(1.0, np.linalg.norm(entering)):
             return None  # independent: it can simply join
-        ratios = [(mu / a, k) for k, (mu, a, ineq) in enumerate(zip(multipliers, alpha, inequality))
-                  if ineq and a > 1e-12]
-        if not ratios:
+        leaving = inequality & (alpha > 1e-12)
+        if not leaving.any():
             return False
-        return names[min(ratios)[1]]
+        ratio = np.where(leaving, multipliers / np.where(leaving, alpha, 1.0), np.inf)
+        return names[int(np.argmin(ratio))]
 
     def _newton(self, z, lam, rows, bounds, lbg, ubg, p):
         free = bounds == 0
