@@ -159,6 +159,12 @@ def test_a_study_sized_again_reuses_its_nlp_and_a_changed_one_gets_its_own():
     edited = reference()
     edited.parameters["C_T"] = 0.5  # a notebook editing the mapping in place
     assert built(edited) is not built(reference())
+    # ... after it was sized: the NLP kept for its old content is not edited with it
+    original = reference().parameters["C_T"]
+    sized = reference()
+    built(sized)
+    sized.parameters["C_T"] = 0.5
+    assert built(reference()).study.parameters["C_T"] == original
     clear_built()
 
 

@@ -30,7 +30,6 @@ import math
 import os
 import signal
 import threading
-import time
 import traceback
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
@@ -39,7 +38,6 @@ from typing import Any
 from .errors import InputError
 
 _SHARED: dict[str, Any] = {}  # what the pool initializer received, in each worker process
-WATCH_INTERVAL = 0.5  # seconds between a worker's checks that its run is still alive
 
 
 @dataclass(frozen=True)
@@ -117,23 +115,25 @@ def _run_serial(fn, cases, shared, done) -> None:
 
 
 # -- local process pool ----------------------------------------------------------------------
-def _initialise(shared, parent: int) -> None:
+def _initialise(shared) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     _SHARED["value"] = shared
-    threading.Thread(target=_watch, args=(parent,), daemon=True, name="trenchopt-parent-watch").start()
+    threading.Thread(target=_watch, daemon=True, name="trenchopt-parent-watch").start()
 
 
-def _watch(parent: int) -> None:
+def _watch() -> None:
     """End this worker when the run that started it is gone (kill -9 of the run: no one else
-    would, since the pool's queues keep a worker waiting on them forever)."""
-    while True:
-        time.sleep(WATCH_INTERVAL)
-        try:
-            os.kill(parent, 0)
-        except ProcessLookupError:
-            os._exit(1)
-        except PermissionError:  # the pid is someone else's now: the run is gone
-            os._exit(1)
+    would, since the pool's queues keep a worker waiting on them forever). The run holds the
+    other end of the worker's start-up pipe (forkserver) or its process handle (spawn): it is
+    ready once the run has ended, however it ended."""
+    import multiprocessing
+    from multiprocessing.connection import wait
+
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+    wait([parent.sentinel])
+    os._exit(1)
 
 
 def _pool_chunk(fn, items) -> list[Outcome]:
@@ -152,7 +152,7 @@ def _run_pool(fn, cases, chunks, shared, workers: int, done) -> None:
     from concurrent.futures.process import BrokenProcessPool
 
     pool = ProcessPoolExecutor(max_workers=min(workers, len(chunks)), mp_context=_context(),
-                               initializer=_initialise, initargs=(shared, os.getpid()))
+                               initializer=_initialise, initargs=(shared,))
     pending = {pool.submit(_pool_chunk, fn, [(i, cases[i]) for i in chunk]): chunk for chunk in chunks}
     try:
         while pending:

@@ -184,7 +184,8 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     relaxation bounds its subtree where Ipopt finds the relaxation's global optimum, which the
     tests check against enumeration. Children start from their parent's solution; the root is
     solved from every one of ``root_starts`` (the given start, a front's anchors, the cold
-    start, drums across the radius range), so that neither the cold start nor a warm start
+    start or, in a later lexicographic stage, where the earlier stage's cold root ended, and
+    each interval of R), so that neither the cold start nor a warm start
     carried along a front holds the search in a basin that is not the best. `incumbent`: an integer choice solved first
     (a front's previous point, from `start` and from the root's solution), whose value prunes
     from the start. A node whose solve fails
@@ -235,7 +236,8 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         if not sol.success:
             failure = failure if failure is not None and sol.status == INFEASIBLE else sol
             continue
-        if not any(_same_basin(problem, sol, b) or (r == region and _same_value(sol, b)) for b, r in basins):
+        if not any(_same_basin(problem, sol, b) or (region and r == region and _same_value(sol, b))
+                   for b, r in basins):
             basins.append((sol, region))
     if incumbent:  # a front's previous choice, from its own start and from the best root's basin
         firsts = [start] + [b for b, _ in sorted(basins, key=lambda b: b[0].f)[:1]]
@@ -326,8 +328,9 @@ def _same_basin(problem: SizingProblem, a: NLPSolution, b: NLPSolution) -> bool:
 
 
 def _same_value(a: NLPSolution, b: NLPSolution) -> bool:
-    """Two roots of one region's relaxation with the same optimum value: one flat valley (the
-    relaxation is flat in m, n and the variables the objective leaves free), searched once."""
+    """Two roots of one interval of R with the same optimum value: one flat valley (the
+    relaxation is flat in m, n and the variables the objective leaves free), searched once (not
+    so on the whole range of R, which spans more than one basin)."""
     return abs(a.f - b.f) <= _tie(a.f)
 
 

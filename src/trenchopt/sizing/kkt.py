@@ -77,6 +77,7 @@ class ActiveSetNewton:
         if (self._last is not None and np.array_equal(self._in[:n], z) and np.array_equal(self._in[n + n_p:], lam)
                 and np.array_equal(self._in[n:n + n_p], p)):
             return self._last
+        self._last = None  # until this evaluation has succeeded (a Ctrl-C inside it, say)
         self._in[:n], self._in[n:n + n_p], self._in[n + n_p:] = z, p, lam
         t0 = time.perf_counter()
         self._call()
@@ -109,10 +110,8 @@ class ActiveSetNewton:
         lam = np.where(rows != 0, lam_g0, 0.0)
         iterations = 0
         J = self._eval(z, p, lam)[2]
-        # independent once: a change below keeps it so (a row drops; a row joins whose normal is
-        # independent of the active ones, or the one its normal depends on leaves)
-        self._independent(J, lam, lam_x0, rows, bounds, lbg, ubg, lbx, ubx)
         for _ in range(MAX_CHANGES + 1):
+            self._independent(J, lam, lam_x0, rows, bounds, lbg, ubg, lbx, ubx)  # J of the current point
             lam[rows == 0] = 0.0
             z[bounds == 1] = ubx[bounds == 1]
             z[bounds == -1] = lbx[bounds == -1]
@@ -152,8 +151,8 @@ class ActiveSetNewton:
         start, e.g. trench_width active while B sits on its own lower bound at the same value,
         keeps the equalities, then rows, then variable bounds, each by the size of its
         multiplier, and lets go of what depends on those kept (a row kept holds its variable).
-        One QR factorisation of the normals in that order: a column whose diagonal entry
-        vanishes depends on the columns before it."""
+        One QR factorisation of the normals in that order tells the usual case, independent
+        normals, in one call."""
         n = J.shape[1]
         active_rows, active_bounds = np.flatnonzero(rows), np.flatnonzero(bounds)
         if len(active_rows) + len(active_bounds) <= 1:
@@ -171,18 +170,10 @@ class ActiveSetNewton:
         bound_cols = np.flatnonzero(~is_row)
         normals[index[order[bound_cols]], bound_cols] = 1.0
         tiny = 1e-10 * np.maximum(1.0, np.sqrt(np.einsum("ij,ij->j", normals, normals)))
-        if len(order) <= n:
-            # Householder QR without pivoting: |r_kk| is the distance of normal k from the span
-            # of the normals before it, the residual of Gram-Schmidt in this order, in one call
-            qr = lapack.dgeqrf(normals)[0]
-            dependent = np.abs(np.diagonal(qr)) <= tiny
-            if not dependent.any():
-                return  # independent already (the usual case)
-            for col in np.flatnonzero(dependent):
-                k = order[col]
-                if rank_key[k] != 0:
-                    (rows if kinds[k] == 0 else bounds)[index[k]] = 0
-            return
+        if len(order) <= n and np.all(np.abs(np.diagonal(lapack.dgeqrf(normals)[0])) > tiny):
+            return  # independent already (the usual case): one Householder QR says so
+        # Gram-Schmidt in that order (after a dependent column, QR's later diagonal entries are
+        # only lower bounds of the residuals)
         basis = np.zeros((0, n))
         for col, k in enumerate(order):
             v = normals[:, col]
@@ -340,4 +331,4 @@ class ActiveSetNewton:
         # the smallest eigenvalue above -c: reduced + c I is positive definite (Cholesky)
         c = 1e-8 * max(1.0, float(np.abs(Hf).max()))
         _, info = lapack.dpotrf(0.5 * (reduced + reduced.T) + c * np.eye(reduced.shape[0]))
-        return info == 0
+        return info == 0 and bool(np.all(np.isfinite(reduced)))  # LAPACK factors NaN without a word

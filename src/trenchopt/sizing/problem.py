@@ -95,7 +95,8 @@ class NLPSolution:
     # "ipopt+newton": Ipopt's solution put exactly on its active set by Newton
     callback_time: float = 0.0  # of wall_time, the time spent evaluating the NLP's functions (the model)
     # the roots of the search that found it, by region of R ((lo, hi) -> NLPSolution): where the
-    # next search along a front starts its regions (branch_and_bound)
+    # next search along a front starts its regions (branch_and_bound); between the stages of
+    # one lexicographic search also None -> the cold start's root (never along a front)
     roots: dict | None = field(default=None, repr=False)
 
 
@@ -475,17 +476,19 @@ KEEP_BUILT = 8
 
 def built(study: Study, objectives: Sequence[str] | None = None) -> SizingProblem:
     """The NLP of `study` over `objectives` (default: the study's), built once per process and
-    kept for the last KEEP_BUILT studies: a notebook that sizes a study again, a front's points,
-    a batch's cases. Keyed by the study's whole content (its parameters, variables, limits,
-    rows and objective, as written by to_dict), so a study that differs in any value gets an
-    NLP of its own: a result never depends on what was sized before it."""
+    kept for KEEP_BUILT studies (the oldest built goes first): a notebook that sizes a study
+    again, a front's points, a batch's cases. Keyed by the study's whole content (its
+    parameters, variables, limits, rows and objective, as written by to_dict), so a study that
+    differs in any value gets an NLP of its own; built on a copy of the study, so that editing
+    the study's mappings in place afterwards changes no NLP kept here: a result never depends
+    on what was sized before it."""
     objectives = tuple(dict.fromkeys(objectives or study.objective))
     key = (study.name, json.dumps(study.to_dict(), sort_keys=True, default=str), objectives)
     problem = _BUILT.get(key)
     if problem is None:
         while len(_BUILT) >= KEEP_BUILT:
             _BUILT.pop(next(iter(_BUILT)))
-        problem = _BUILT[key] = SizingProblem(study, objectives)
+        problem = _BUILT[key] = SizingProblem(copy.deepcopy(study), objectives)
     return problem
 
 
