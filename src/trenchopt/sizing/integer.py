@@ -128,8 +128,8 @@ def enumerate_integers(problem: SizingProblem, weights: Mapping[str, float], eps
             for region in r_regions(problem):  # each basin in R, as branch-and-bound's roots
                 alt = result.record(problem.solve(box={"R": region}, **kw))
                 if alt.success and alt.f < sol.f - _tie(sol.f):
-                    whole = result.record(problem.solve(start=alt, **kw))  # off the region's edge
-                    sol = whole if whole.success and whole.f <= alt.f + _tie(alt.f) else alt
+                    sol = _off_region_edge(lambda start, **k: result.record(problem.solve(start=start, **k)), alt,
+                                           **kw)
         result.nodes += 1
         if not sol.success:
             if sol.status != INFEASIBLE:
@@ -213,9 +213,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             if sol is None or (alt.success and (not sol.success or alt.f < sol.f - _tie(sol.f))):
                 sol, held = alt, bool(region)
         if held:  # the best is a region's: on the whole range of R from its point (as a leaf below)
-            whole = node(sol)
-            if whole.success and whole.f <= sol.f + _tie(sol.f):
-                sol = whole
+            sol = _off_region_edge(node, sol)
         result.nodes = 1
         result.solution = sol if sol.success else None
         if not sol.success and sol.status != INFEASIBLE:
@@ -236,8 +234,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         if not sol.success:
             failure = failure if failure is not None and sol.status == INFEASIBLE else sol
             continue
-        if not any(_same_basin(problem, sol, b) or (region and r == region and _same_value(sol, b))
-                   for b, r in basins):
+        if not any(_same_basin(problem, sol, b) for b, _ in basins):
             basins.append((sol, region))
     if incumbent:  # a front's previous choice, from its own start and from the best root's basin
         firsts = [start] + [b for b, _ in sorted(basins, key=lambda b: b[0].f)[:1]]
@@ -279,11 +276,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             choice = {k: int(round(v)) for k, v in values.items()}
             exact = sol if not free else node(sol, fixed=choice, box=region)
             if region and exact.success:
-                # the region's choice on the whole range of R, from its point: a point held by the
-                # region's edge (a bound the study does not have) moves on to the study's optimum
-                whole = node(exact, fixed=choice)
-                if whole.success and whole.f <= exact.f + _tie(exact.f):
-                    exact = whole
+                exact = _off_region_edge(node, exact, fixed=choice)
             if exact.success and exact.f < best - _tie(best):
                 best, result.solution, result.integers = exact.f, exact, choice
             elif not exact.success and exact.status != INFEASIBLE:
@@ -296,6 +289,14 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             if child[0] <= child[1]:
                 heapq.heappush(heap, (sol.f, next(counter), {**box, k: child}, sol, None, region))
     return result
+
+
+def _off_region_edge(solve, sol: NLPSolution, **kw) -> NLPSolution:
+    """A solution found with R held in one of its intervals, solved again on the whole range of
+    R from its point (`solve(start, **kw)`): a point held by the interval's edge, which is not a
+    bound of the study, moves on to the study's optimum; kept where that is no worse."""
+    whole = solve(sol, **kw)
+    return whole if whole.success and whole.f <= sol.f + _tie(sol.f) else sol
 
 
 def _exceeds_earlier(problem, result, earlier, start, elastic, **box) -> bool:
@@ -325,13 +326,6 @@ def _same_basin(problem: SizingProblem, a: NLPSolution, b: NLPSolution) -> bool:
     """Two solutions of one relaxation are the same local optimum: the same value and point."""
     n = problem.n_vars
     return abs(a.f - b.f) <= _tie(a.f) and bool(np.allclose(a.z[:n], b.z[:n], rtol=1e-5, atol=1e-7))
-
-
-def _same_value(a: NLPSolution, b: NLPSolution) -> bool:
-    """Two roots of one interval of R with the same optimum value: one flat valley (the
-    relaxation is flat in m, n and the variables the objective leaves free), searched once (not
-    so on the whole range of R, which spans more than one basin)."""
-    return abs(a.f - b.f) <= _tie(a.f)
 
 
 def _tie(best: float) -> float:
