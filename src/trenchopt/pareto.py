@@ -364,11 +364,12 @@ def _run_chains(shared, chains, seed, live_seeds: bool, record, results, solutio
             on_point(i, r)
 
     if live_seeds:
+        problem = built(shared[0], shared[1] + shared[2])
         for i, kind, eps, stored in chains[0]:
             if stored is not None:
                 finished(i, kind, eps, *stored, fresh=False)
                 continue
-            r, sol = _solve_point(built(shared[0], shared[1] + shared[2]), shared, eps, *seed(i))
+            r, sol = _solve_point(problem, shared, eps, *seed(i))
             finished(i, kind, eps, r, sol, fresh=True)
         return
     cases = [(points, seed(points[0][0])) for points in chains]
