@@ -168,12 +168,14 @@ def test_the_solver_appendix_explains_pruned_nodes():
     from trenchopt.report.design import design_report
 
     optimum = cases.optimum()
-    statuses = {**optimum.solver["statuses"], "Infeasible_Problem_Detected": 3}
+    statuses = {**optimum.solver["statuses"], "Infeasible_Problem_Detected": 3, "Newton_KKT_Verified": 2}
     pruned = dataclasses.replace(optimum, solver={**optimum.solver, "statuses": statuses})
     appendix = " ".join(b.text for b in _section(design_report(pruned, study=cases.study()), "Appendix: solver").blocks
                         if isinstance(b, Paragraph))
     assert "'Infeasible_Problem_Detected' × 3" in appendix
     assert "pruned" in appendix and "not a failure of the optimum" in appendix
+    # trenchopt's own Newton re-solves are not passed off as an Ipopt status
+    assert "'Newton_KKT_Verified' × 2: a warm re-solve by Newton's method" in appendix
 
 
 # -- the Pareto report -------------------------------------------------------------------------------

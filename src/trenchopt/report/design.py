@@ -44,6 +44,9 @@ NEGLIGIBLE = 1e-6  # a multiplier whose elasticity (relative effect) is below th
 STATUS_WORDS = {
     "Solve_Succeeded": "Ipopt converged",
     "Solved_To_Acceptable_Level": "Ipopt converged to its acceptable tolerance",
+    "Newton_KKT_Verified": ("a warm re-solve by Newton's method on the known active set, accepted only where it "
+                            "verifies as Ipopt's solution would (every row met, multipliers of the right sign, "
+                            "stationary to 1e-10, a minimum)"),
     "Infeasible_Problem_Detected": ("a branch-and-bound node whose box of integers admits no feasible design: "
                                     "pruned, as branch-and-bound is meant to (not a failure of the optimum)"),
 }
@@ -350,7 +353,7 @@ def solver_blocks(designs) -> list:
         if statuses:
             words = [f"'{k}' × {v}: {STATUS_WORDS.get(k, 'an Ipopt status (see the Ipopt documentation)')}"
                      for k, v in statuses.items()]
-            blocks.append(Paragraph(f"{capital(label)}: {r.solver.get('solves', '?')} Ipopt solves over "
+            blocks.append(Paragraph(f"{capital(label)}: {r.solver.get('solves', '?')} solves (Ipopt, or Newton re-solves) over "
                                     f"{r.solver.get('nodes', '?')} nodes; " + "; ".join(words) + "."))
     return blocks
 

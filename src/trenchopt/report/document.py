@@ -240,7 +240,7 @@ def solver_statistics(solver: Mapping[str, Any]) -> dict[str, str]:
         if key in solver and solver[key] is not None:
             out[key.replace("_", " ")] = f"{1000 * float(solver[key]):.0f} ms"
     if solver.get("statuses"):
-        out["Ipopt statuses"] = ", ".join(f"{k}: {v}" for k, v in solver["statuses"].items())
+        out["statuses"] = ", ".join(f"{k}: {v}" for k, v in solver["statuses"].items())
     return out
 
 

@@ -236,7 +236,7 @@ class SizingResult:
                       format_table(rows[:12], headers=("parameter", "elasticity", "quantity"))]
         s = self.solver
         if s.get("method") != "check":
-            parts += ["", f"Solver: {s.get('method')}, {s.get('solves')} Ipopt solves, {s.get('nodes')} nodes, "
+            parts += ["", f"Solver: {s.get('method')}, {s.get('solves')} solves, {s.get('nodes')} nodes, "
                           f"{s.get('iterations')} iterations, {1000 * s.get('wall_time', 0.0):.0f} ms"
                           f" (build {1000 * s.get('build_time', 0.0):.0f} ms)"]
         parts += [f"Note: {n}" for n in self.notes]

@@ -152,7 +152,7 @@ def robust_text(r: RobustResult) -> str:
         parts += ["", "No machine meets the whole route. Least relaxation that would:",
                   *(f"  {d}" for d in r.diagnosis)]
     s = r.solver
-    parts += ["", f"Solver: {s.get('method')}, {s.get('solves')} Ipopt solves, {s.get('nodes')} nodes, "
+    parts += ["", f"Solver: {s.get('method')}, {s.get('solves')} solves, {s.get('nodes')} nodes, "
                   f"{s.get('iterations')} iterations, {1000 * s.get('wall_time', 0.0):.0f} ms"]
     parts += [f"Note: {n}" for n in r.notes]
     return "\n".join(parts)

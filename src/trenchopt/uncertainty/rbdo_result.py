@@ -103,7 +103,7 @@ class Iteration:
     beta: dict[str, float | None]  # FORM beta of each targeted row at the design
     performance: dict[str, float]  # worst scaled violation on each row's target ball (<= 0: met)
     shifted_point: dict[str, dict[str, float]]  # each row's inverse MPP at this design (SI)
-    solves: int  # Ipopt solves of the sizing that gave this design
+    solves: int  # solves (Ipopt or Newton) of the sizing that gave this design
     sizing_time: float  # its wall time [s]
     assessment_time: float  # the reliability assessment's [s]
 
