@@ -138,7 +138,7 @@ def test_problem_is_built_once_and_reused():
     problem.solve({"T_act": 1.0}, fixed={"m": 10, "n": 8}, eps={"mass": 1e5}, start=first)
     problem.solve({"mass": 1.0}, fixed={"m": 9, "n": 7}, params=p, start=None)
     # one cold Ipopt instance (a warm-start one only with Newton off), one Newton KKT system
-    assert list(problem._solvers) == [(False, False)] and problem._newton is newton is not None
+    assert list(problem._solvers) == [(False, False, None)] and problem._newton is newton is not None
 
 
 def test_a_study_sized_again_reuses_its_nlp_and_a_changed_one_gets_its_own():
@@ -166,6 +166,24 @@ def test_a_study_sized_again_reuses_its_nlp_and_a_changed_one_gets_its_own():
     sized.parameters["C_T"] = 0.5
     assert built(reference()).study.parameters["C_T"] == original
     clear_built()
+
+
+def test_threads_sizing_one_study_at_once_each_have_their_own_nlp(ref_result):
+    """An NLP's solves share their memory (Ipopt's and Newton's buffers): two threads of one
+    process (a Dask worker with two threads) sizing the same study at once each get an NLP of
+    their own, and the optimum the serial run gets (the reference result)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from trenchopt.sizing.problem import built
+
+    study = reference()
+    with ThreadPoolExecutor(2) as pool:
+        nlps = list(pool.map(lambda _: id(built(study)), range(2)))
+        results = list(pool.map(lambda _: optimize(study), range(4)))
+    assert id(built(study)) not in nlps  # the main thread's is its own too
+    for r in results:
+        assert r.objective_values == pytest.approx(ref_result.objective_values, rel=1e-9)
+        assert r.design == pytest.approx(ref_result.design, rel=1e-7)
 
 
 def test_constraint_table_fields_and_json(ref_result):
@@ -223,3 +241,30 @@ def test_a_constraint_switched_off_in_python(ref_result):
     assert r.outputs["M_b"] == pytest.approx(0.0, abs=1.0)
     with pytest.raises(InputError, match="geometry"):
         reference().without("slot_depth")
+
+
+def test_a_warm_node_solve_stopped_at_its_limit_gives_the_unlimited_verdict(monkeypatch):
+    """solve_node limits a solve from a start to WARM_ITERATIONS; the elastic problem decides a
+    stopped node. Here the limit is 3, so that every Ipopt solve is stopped: an infeasible
+    choice (m, n = 1, 1 or 2, 3) is still infeasible, sooner than Ipopt proves it, and a feasible
+    one (10, 8) is solved again without the limit to the very point the unlimited solve finds."""
+    import numpy as np
+
+    from trenchopt.sizing import integer
+
+    problem = SizingProblem(reference())
+    start = problem.solve({"mass": 1.0}, fixed={"m": 11, "n": 12})
+    for fixed, feasible in (({"m": 1, "n": 1}, False), ({"m": 2, "n": 3}, False), ({"m": 10, "n": 8}, True)):
+        found = {}
+        for limit in (None, 3):
+            monkeypatch.setattr(integer, "WARM_ITERATIONS", limit)
+            record = integer.IntegerOptimum(None, {})
+            found[limit] = (integer.solve_node(problem, record, start, weights={"mass": 1.0}, fixed=fixed), record)
+        (full, full_record), (limited, limited_record) = found[None], found[3]
+        assert limited_record.statuses[integer.ITERATION_LIMIT] == 1  # it was stopped
+        assert limited.success is full.success is feasible
+        if feasible:
+            assert np.array_equal(limited.z, full.z) and limited.f == full.f
+        else:
+            assert full.status == limited.status == integer.INFEASIBLE
+            assert limited_record.iterations < full_record.iterations

@@ -1,5 +1,6 @@
-"""Plain JSON data from results: numpy scalars to Python, nan/inf to None (JSON has neither),
-tuples to lists. Used by result objects, checkpoints, report files and the CLI's --json alike.
+"""Plain JSON data from results: dataclasses to dicts of their fields (as dataclasses.asdict,
+without its deep copies: plain builds new containers anyway), numpy scalars to Python, nan/inf
+to None (JSON has neither), tuples to lists. Used by result objects, checkpoints, report files and the CLI's --json alike.
 
 ``dumps`` is the one way trenchopt writes JSON text: always valid JSON (``allow_nan=False``, so
 a non-finite number that escaped ``plain`` raises instead of printing ``Infinity``); ``loads``
@@ -7,11 +8,14 @@ reads it back as strictly (no NaN or Infinity, no key given twice).
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
 
 def plain(obj):
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
     if isinstance(obj, dict):
         return {str(k): plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):

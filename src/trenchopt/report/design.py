@@ -49,6 +49,10 @@ STATUS_WORDS = {
                             "stationary to 1e-10, a minimum)"),
     "Infeasible_Problem_Detected": ("a branch-and-bound node whose box of integers admits no feasible design: "
                                     "pruned, as branch-and-bound is meant to (not a failure of the optimum)"),
+    "Maximum_Iterations_Exceeded": ("a solve that reached its iteration limit; for a solve from a nearby start "
+                                    "the limit is 50 (one that long is nearly always proving its node infeasible), "
+                                    "and the elastic problem then decides the node: pruned as infeasible where the "
+                                    "rows need a relaxation, else solved again without the limit"),
 }
 
 

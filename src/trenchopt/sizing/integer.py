@@ -19,7 +19,7 @@ import itertools
 import math
 from collections import Counter
 from collections.abc import Collection, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -28,6 +28,8 @@ from .problem import NLPSolution, SizingProblem
 INTEGRAL = 1e-6  # a relaxed value this close to an integer is that integer
 R_REGIONS = 4  # intervals of the drum radius (log-spaced) whose roots branch-and-bound also searches
 INFEASIBLE = "Infeasible_Problem_Detected"
+ITERATION_LIMIT = "Maximum_Iterations_Exceeded"
+WARM_ITERATIONS = 50  # Ipopt's iteration limit for a solve from a start (see solve_node)
 
 
 @dataclass
@@ -75,8 +77,20 @@ def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolutio
     point it found starts the solve again. Any other failure, or any failure when `thorough`
     (the root of a search, whose infeasibility would end it), is also retried from the cold
     start and from the problem's other starts (drums across the radius range). Returns the first
-    success, else the failure that says most: infeasible only if nothing contradicts it."""
-    sol = record.record(problem.solve(start=start, **kw))
+    success, else the failure that says most: infeasible only if nothing contradicts it.
+
+    A solve from a start (a parent's solution, a front's previous point) is limited to
+    WARM_ITERATIONS: one that long is nearly always proving its node infeasible (from a start
+    nearby, a feasible node mostly takes 10 to 40), and the elastic problem decides that sooner. Where
+    the elastic problem finds the node feasible after all, the solve runs again from the same
+    start without the limit: the same solve, and the same result, as had it not been limited."""
+    limited = start is not None and not kw.get("elastic")
+    sol = record.record(problem.solve(start=start, max_iter=WARM_ITERATIONS if limited else None, **kw))
+    if limited and sol.status == ITERATION_LIMIT:
+        check = record.record(problem.solve(start=start, hot=False, **{**kw, "elastic": True}))
+        if not thorough and _relaxation_needed(problem, check):
+            return replace(sol, status=INFEASIBLE)  # infeasible: this verdict, sooner
+        sol = record.record(problem.solve(start=start, **kw))  # as though never limited
     if sol.success:
         return sol
     if sol.status == INFEASIBLE:
@@ -86,7 +100,7 @@ def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolutio
             if alt.success:
                 record.retried += 1
                 return alt
-        elif not thorough and (check.success or check.status == INFEASIBLE):
+        elif not thorough and _relaxation_needed(problem, check):
             return sol  # infeasible: the least relaxation is not zero
     cold = [None] if start is not None else []
     for other in cold + list(problem.alternative_starts()):
@@ -97,6 +111,12 @@ def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolutio
         if alt.status != INFEASIBLE:
             sol = alt  # a failure that proves nothing outweighs a finding of infeasibility
     return sol
+
+
+def _relaxation_needed(problem: SizingProblem, check: NLPSolution) -> bool:
+    """The elastic solve `check` finds that the rows need a relaxation (or finds the elastic
+    problem itself infeasible: the variables' own bounds and ties admit no point)."""
+    return (check.success and problem.needs_relaxation(check)) or (not check.success and check.status == INFEASIBLE)
 
 
 def enumerate_integers(problem: SizingProblem, weights: Mapping[str, float], eps=None, elastic=False,

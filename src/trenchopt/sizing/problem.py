@@ -26,6 +26,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import threading
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -42,6 +43,7 @@ from ..quantities import OUTPUTS
 from ..study import Study
 from ..interrupts import call_solver
 from ..interrupts import check as check_interrupted
+from .buffered import BufferedFunction
 from .kkt import ActiveSetNewton
 
 IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-10,
@@ -196,7 +198,7 @@ class SizingProblem:
         lam = ca.SX.sym("lam", g.shape[0])
         self.lagrangian_grad_p = ca.Function("dL_dp", [z, ca.vertcat(p, w), lam], [ca.gradient(f + ca.dot(lam, g), p)])
         self.row_parameter_jacobian = ca.Function("dg_dp", [z, p], [ca.jacobian(g[:nr], p)])
-        self._solvers: dict[tuple[bool, bool], ca.Function] = {}
+        self._solvers: dict[tuple, BufferedFunction] = {}
         self._solver(False, False)
         self._newton: ActiveSetNewton | None = None
         self.newton = newton  # warm re-solves try Newton on the active set first
@@ -296,12 +298,15 @@ class SizingProblem:
             self._newton = ActiveSetNewton(self._nlp)
         return self._newton
 
-    def _solver(self, warm: bool, elastic: bool) -> ca.Function:
-        """Ipopt with cold or warm-start settings, on the NLP or the elastic NLP, each built once."""
-        key = (warm, elastic)
+    def _solver(self, warm: bool, elastic: bool, max_iter: int | None = None) -> BufferedFunction:
+        """Ipopt with cold or warm-start settings, on the NLP or the elastic NLP, with its default
+        or another iteration limit, each built once (called through CasADi's buffer interface:
+        buffered.py)."""
+        key = (warm, elastic, max_iter)
         if key not in self._solvers:
             nlp = self._elastic_nlp if elastic else self._nlp
-            self._solvers[key] = ca.nlpsol("sizing", "ipopt", nlp, {**IPOPT, **(WARM if warm else {})})
+            options = {**IPOPT, **(WARM if warm else {}), **({"ipopt.max_iter": max_iter} if max_iter else {})}
+            self._solvers[key] = BufferedFunction(ca.nlpsol("sizing", "ipopt", nlp, options))
         return self._solvers[key]
 
     @property
@@ -349,7 +354,8 @@ class SizingProblem:
 
     def solve(self, weights: Mapping[str, float], *, fixed=None, box=None, eps: Mapping[str, float] | None = None,
               params: np.ndarray | None = None, start: NLPSolution | None = None,
-              elastic: bool | Sequence[int] = False, hot: bool = True, sliver: bool = False) -> NLPSolution:
+              elastic: bool | Sequence[int] = False, hot: bool = True, sliver: bool = False,
+              max_iter: int | None = None) -> NLPSolution:
         """Minimise sum(weights[k]*J_k/scale_k) subject to the rows and J_k <= eps[k].
 
         elastic: minimise instead the sum of the scaled violations of the rows (all, or the rows
@@ -358,7 +364,8 @@ class SizingProblem:
         nearby problem). sliver: the start is the optimum of the stage before, held by an
         epsilon bound a hair above it (a lexicographic polish): where Newton cannot take the
         new objective, Ipopt keeps the warm-start settings (about 10 iterations instead of 30 in
-        the thin feasible set)."""
+        the thin feasible set). max_iter: Ipopt's iteration limit for this solve, if not its
+        default (IPOPT's max_iter)."""
         p = self.p0 if params is None else params
         lbz, ubz = self.bounds(fixed, box, p)
         is_elastic = elastic is not False
@@ -395,10 +402,9 @@ class SizingProblem:
             warm = sliver
         if warm:
             args.update(lam_g0=start.lam_g, lam_x0=start.lam_x)
-        solver = self._solver(warm, is_elastic)
+        solver = self._solver(warm, is_elastic, max_iter)
         sol, stats = call_solver(solver, args)  # Ctrl-C stops here; CasADi's messages go into stats
-        result = NLPSolution(z=np.array(sol["x"]).ravel(), lam_g=np.array(sol["lam_g"]).ravel(),
-                             lam_x=np.array(sol["lam_x"]).ravel(), f=float(sol["f"]),
+        result = NLPSolution(z=sol["x"], lam_g=sol["lam_g"], lam_x=sol["lam_x"], f=float(sol["f"][0]),
                              status=stats["return_status"], success=bool(stats["success"]),
                              iterations=int(stats["iter_count"]), wall_time=0.0, elastic=is_elastic,
                              callback_time=sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_")))
@@ -470,28 +476,37 @@ def _magnitude(a: float, b: float) -> float:
     return m if math.isfinite(m) and m > 1e-12 else 1.0
 
 
-_BUILT: dict[tuple, SizingProblem] = {}  # per process: the NLPs of the last studies sized
+_BUILT = threading.local()  # per thread: the NLPs of the last studies sized (see built)
 KEEP_BUILT = 8
 
 
 def built(study: Study, objectives: Sequence[str] | None = None) -> SizingProblem:
-    """The NLP of `study` over `objectives` (default: the study's), built once per process and
+    """The NLP of `study` over `objectives` (default: the study's), built once per thread and
     kept for KEEP_BUILT studies (the oldest built goes first): a notebook that sizes a study
     again, a front's points, a batch's cases. Keyed by the study's whole content (its
     parameters, variables, limits, rows and objective, as written by to_dict), so a study that
     differs in any value gets an NLP of its own; built on a copy of the study, so that editing
     the study's mappings in place afterwards changes no NLP kept here: a result never depends
-    on what was sized before it."""
+    on what was sized before it. Per thread, because an NLP's solves share their memory (a
+    Dask worker with several threads runs several cases of one study at once)."""
     objectives = tuple(dict.fromkeys(objectives or study.objective))
     key = (study.name, json.dumps(study.to_dict(), sort_keys=True, default=str), objectives)
-    problem = _BUILT.get(key)
+    kept = _kept()
+    problem = kept.get(key)
     if problem is None:
-        while len(_BUILT) >= KEEP_BUILT:
-            _BUILT.pop(next(iter(_BUILT)))
-        problem = _BUILT[key] = SizingProblem(copy.deepcopy(study), objectives)
+        while len(kept) >= KEEP_BUILT:
+            kept.pop(next(iter(kept)))
+        problem = kept[key] = SizingProblem(copy.deepcopy(study), objectives)
     return problem
 
 
+def _kept() -> dict[tuple, SizingProblem]:
+    if not hasattr(_BUILT, "problems"):
+        _BUILT.problems = {}
+    return _BUILT.problems
+
+
 def clear_built() -> None:
-    """Forget the NLPs `built` keeps (a benchmark timing a study's first optimum, a test)."""
-    _BUILT.clear()
+    """Forget the NLPs `built` keeps in this thread (a benchmark timing a study's first optimum,
+    a test)."""
+    _kept().clear()

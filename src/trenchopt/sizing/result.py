@@ -88,7 +88,7 @@ class SizingResult:
         from .. import __version__
         from .result_schema import VERSION_KEY
 
-        return {VERSION_KEY: __version__, **plain(asdict(self))}
+        return {VERSION_KEY: __version__, **plain(self)}
 
     def to_json(self, indent: int = 2) -> str:
         return dumps(self.to_dict(), indent=indent)

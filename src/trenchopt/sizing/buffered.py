@@ -1,0 +1,47 @@
+"""A CasADi function (an Ipopt solver) called through CasADi's buffer interface.
+
+Called with numpy arrays, a CasADi function converts every argument to a CasADi matrix and every
+result back: on the reference study that is about 0.3 ms of a 2.5 ms Ipopt solve, more than
+Ipopt spends in the model's own functions. Through the buffer interface the function reads its
+arguments from numpy arrays it holds and writes its results into numpy arrays, in place.
+
+One instance holds one evaluation's memory: it is not for two threads at once (each thread
+builds its own NLP: see ``sizing.problem.built``).
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+
+class BufferedFunction:
+    """``f(**args)`` as a CasADi function call returns it (a dict of its results, here numpy
+    copies), and ``f.stats()``; an argument left out takes the function's default value."""
+
+    def __init__(self, function: ca.Function):
+        n_in, n_out = function.n_in(), function.n_out()
+        if not all(function.sparsity_in(i).is_dense() for i in range(n_in)) or \
+                not all(function.sparsity_out(i).is_dense() for i in range(n_out)):
+            raise ValueError(f"{function.name()}: the buffer interface here takes dense arguments only")
+        self.function = function
+        self._defaults = {function.name_in(i): function.default_in(i) for i in range(n_in)}
+        self._args = {function.name_in(i): np.zeros(function.numel_in(i)) for i in range(n_in)}
+        self._results = {function.name_out(i): np.zeros(function.numel_out(i)) for i in range(n_out)}
+        self._buffer, self._call = function.buffer()
+        for i, a in enumerate(self._args.values()):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(self._results.values()):
+            self._buffer.set_res(i, memoryview(r))
+
+    def __call__(self, **args) -> dict[str, np.ndarray]:
+        unknown = set(args) - set(self._args)
+        if unknown:
+            raise TypeError(f"{self.function.name()}: no argument {sorted(unknown)[0]!r}")
+        for name, a in self._args.items():
+            a[:] = np.ravel(args[name]) if name in args else self._defaults[name]
+        self._call()
+        return {name: r.copy() for name, r in self._results.items()}
+
+    def stats(self) -> dict:
+        """The statistics of the last call (Ipopt's return status, iterations, timings)."""
+        return self._buffer.stats()
