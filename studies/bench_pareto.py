@@ -6,8 +6,8 @@ Not a test: one run prints wall (and CPU) times and front-quality figures on thi
 1. trenchopt's front of mass vs production, objectives ("mass", "-vdot"), on studies/kiost_utv.toml
    with vdot_required = 0.01245 m^3/s (the production front of sizing.md): compute_front with exact
    integers (branch-and-bound at every point), a grid of `--points` points (50, refine=0), on one
-   core (workers=1); one warm-up run (imports, Ipopt's plugin), then the median of `--repeat` (3)
-   timed runs, each point's time recorded as it is solved (compute_front's on_point).
+   core (workers=1); one warm-up run (imports, Ipopt's plugin), then `--repeat` (3) timed runs,
+   each point's time recorded as it is solved (compute_front's on_point).
    And the continuous-only variant: the same front with m and n fixed (study.fix) at the integers
    of optimize() on that same study (`--fix-from reference`: of the reference study at its own
    vdot_required = 0.02 m^3/s instead). Informative: the default front (half the points as a
@@ -21,7 +21,9 @@ Not a test: one run prints wall (and CPU) times and front-quality figures on thi
    (elementwise=False); constraints: every row of the study's enabled groups, g = violation /
    row_scale <= 0 (row_scale of SizingProblem); objectives mass and -vdot. Pymoo's
    feasibility-first constraint handling. One short warm-up run, then the median of `--repeat`
-   timed runs at the same seed.
+   timed runs at the same seed. The timed cases run in rounds (each front, then NSGA-II, then
+   the next round): every ratio is the median over the rounds of the ratio within one round, so
+   that a drift of the machine's speed (up to 2x within minutes on a shared machine) cancels.
 3. for both: wall time, the number of non-dominated feasible points, the hypervolume computed
    the same way for both (objectives normalised by ONE ideal/nadir: those of trenchopt's
    front's non-dominated points; reference 1.1 in each; trenchopt.indicators.hypervolume), the
@@ -313,22 +315,35 @@ def main(argv=None) -> int:
     study = base.with_limits(vdot_required=VDOT_FLOOR)
     problems: list[str] = []
 
-    # -- 1. trenchopt, exact integers (one core) ----------------------------------------------
-    timed_front(study, points)  # warm-up: imports, Ipopt's plugin
-    t_front = Timing()
+    # every timed case once per round, the rounds one after the other: a ratio is taken within
+    # a round (this machine's speed drifts by up to 2x within minutes) and its median reported
+    ref = optimize(study if args.fix_from == "front" else base)
+    m_ref, n_ref = int(round(ref.design["m"])), int(round(ref.design["n"]))
+    cont_study = study.fix("m", m_ref).fix("n", n_ref)
+    npp = NumpySizing(SizingProblem(study), OBJECTIVES)
+    pproblem = pymoo_problem(npp)
+    repair = integer_repair(np.flatnonzero(npp.integer))
+    timed_front(study, points)  # warm-ups: imports, Ipopt's plugin, pymoo's imports
+    timed_front(cont_study, points)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        run_nsga2(pproblem, repair, args.pop, 3, args.seed)
+    t_front, t_coarse, t_cont, t_ga = Timing(), Timing(), Timing(), Timing()
     traces: list[list] = []
-    fronts = []
+    coarse_traces: list[list] = []
+    ga_traces: list[list] = []
+    fronts, coarse, conts, results = [], [], [], []
     for _ in range(repeat):
         traces.append([])
         fronts.append(t_front.run(timed_front, study, points, traces[-1]))
-    front = fronts[-1]
-    # the same front, coarse to fine (compute_front's order=): for the time to quality
-    t_coarse = Timing()
-    coarse_traces: list[list] = []
-    coarse = []
-    for _ in range(repeat):
         coarse_traces.append([])
         coarse.append(t_coarse.run(timed_front, study, points, coarse_traces[-1], order=coarse_to_fine(points)))
+        conts.append(t_cont.run(timed_front, cont_study, points))
+        ga_traces.append([])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            results.append(t_ga.run(run_nsga2, pproblem, repair, args.pop, gens, args.seed, ga_traces[-1]))
+    front, cont = fronts[-1], conts[-1]
     hvs = [f.hypervolume for f in fronts]
     if max(hvs) - min(hvs) > 1e-9:
         problems.append(f"trenchopt's front is not repeatable: hypervolume {min(hvs):.6f} .. {max(hvs):.6f}")
@@ -337,23 +352,12 @@ def main(argv=None) -> int:
         problems.append(f"trenchopt's front: {failed} of {len(front.results)} points failed")
     rows_t, Ft = front_arrays(front)
     norm = front.normalisation  # THE common normalisation of every hypervolume below
-
-    # -- 1b. trenchopt, m and n fixed ------------------------------------------------------------
-    ref = optimize(study if args.fix_from == "front" else base)
-    m_ref, n_ref = int(round(ref.design["m"])), int(round(ref.design["n"]))
-    cont_study = study.fix("m", m_ref).fix("n", n_ref)
-    timed_front(cont_study, points)  # warm-up
-    t_cont = Timing()
-    conts = [t_cont.run(timed_front, cont_study, points) for _ in range(repeat)]
-    cont = conts[-1]
     # informative: the front as a study computes it by default (the grid, then adaptive refinement)
     t_adapt = Timing()
     adaptive = t_adapt.run(timed_front, study, points // 2, refine=points - points // 2)
     _, Fc = front_arrays(cont)
 
-    # -- 2. NSGA-II ------------------------------------------------------------------------------
-    npp = NumpySizing(SizingProblem(study), OBJECTIVES)
-    # the numpy problem agrees with trenchopt's at trenchopt's own points
+    # -- the numpy problem agrees with trenchopt's at trenchopt's own points --------------------
     Xt = np.array([[front.results[i].design[k] for k in npp.names] for i in rows_t])
     Ft_np, Gt_np = npp.evaluate(Xt)
     d_obj = float(np.max(np.abs(norm(Ft_np) - norm(Ft))))
@@ -361,17 +365,6 @@ def main(argv=None) -> int:
     if d_obj > 1e-8 or g_max > 1e-6:
         problems.append(f"numpy problem vs trenchopt at trenchopt's points: objectives differ by {d_obj:.1e} "
                         f"(normalised), largest scaled row {g_max:.1e}")
-    pproblem = pymoo_problem(npp)
-    repair = integer_repair(np.flatnonzero(npp.integer))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        run_nsga2(pproblem, repair, args.pop, 3, args.seed)  # warm-up: pymoo's imports
-        t_ga = Timing()
-        ga_traces: list[list] = []
-        results = []
-        for _ in range(repeat):
-            ga_traces.append([])
-            results.append(t_ga.run(run_nsga2, pproblem, repair, args.pop, gens, args.seed, ga_traces[-1]))
     res = results[-1]
     t_eval = Timing()
     Xpop = res.pop.get("X").astype(float)
@@ -391,8 +384,9 @@ def main(argv=None) -> int:
     curves_c = [hv_trace_trenchopt(f, tr, norm) for f, tr in zip(coarse, coarse_traces)]
     curves_n = [hv_trace_nsga2(tr, norm) for tr in ga_traces]
     reach_walk = float(np.median([time_to_reach(c, hv_n) for c in curves_t]))
-    reach = float(np.median([time_to_reach(c, hv_n) for c in curves_c]))
-    ratio_reach = t_ga.median / reach if reach > 0 else math.inf
+    reaches = [time_to_reach(c, hv_n) for c in curves_c]
+    reach = float(np.median(reaches))
+    ratio_reach = float(np.median([g / r if r > 0 else math.inf for g, r in zip(t_ga.wall, reaches)]))
     same = max(abs(a.objective_values["mass"] - b.objective_values["mass"]) / b.objective_values["mass"]
                for a, b in zip(coarse[-1].results, front.results))
     if same > 1e-6:
@@ -402,8 +396,8 @@ def main(argv=None) -> int:
                                                ("pymoo NSGA-II", curves_n[-1])], hv_n)
     weak, strict = dominance(Ft, Fn, norm) if len(Fn) else (np.zeros(0, bool), [])
     beats = [j for j, s in enumerate(strict) if len(s)]
-    ratio = t_ga.median / t_front.median
-    ratio_c = t_ga.median / t_cont.median
+    ratio, ratio_cpu = t_ga.ratio(t_front), t_ga.ratio(t_front, cpu=True)
+    ratio_c, ratio_c_cpu = t_ga.ratio(t_cont), t_ga.ratio(t_cont, cpu=True)
     # NSGA-II's reach: inside trenchopt's range of production?
     vdot_t = -Ft[:, 1]
     outside = int(np.sum(-Fn[:, 1] > vdot_t.max() * (1 + 1e-9))) if len(Fn) else 0
@@ -500,15 +494,13 @@ def main(argv=None) -> int:
     print()
 
     quick = f" ({points} points)" if points != 50 else ""
-    ratio_cpu = t_ga.cpu_median / t_front.cpu_median
     hv_ok = hv_t >= hv_n - 1e-12
     verdict = lambda ok: "pass" if ok else "FAIL"  # noqa: E731
     targets = [  # (target, value on wall, value on CPU, pass on wall, pass on CPU)
         (f"exact-integer front{quick}, one core: t_NSGA-II / t_trenchopt >= {TARGET_EXACT:g}", f"{ratio:.2f}x",
          f"{ratio_cpu:.2f}x", ratio >= TARGET_EXACT, ratio_cpu >= TARGET_EXACT),
         (f"front with m, n fixed{quick}: t_NSGA-II / t_trenchopt >= {TARGET_FIXED:g}", f"{ratio_c:.2f}x",
-         f"{t_ga.cpu_median / t_cont.cpu_median:.2f}x", ratio_c >= TARGET_FIXED,
-         t_ga.cpu_median / t_cont.cpu_median >= TARGET_FIXED),
+         f"{ratio_c_cpu:.2f}x", ratio_c >= TARGET_FIXED, ratio_c_cpu >= TARGET_FIXED),
         (f"to NSGA-II's final HV (coarse to fine): t_NSGA-II / t_trenchopt(HV) >= {TARGET_REACH:g}",
          f"{ratio_reach:.2f}x ({fmt_s(reach)})", "", ratio_reach >= TARGET_REACH, ratio_reach >= TARGET_REACH),
         ("hypervolume trenchopt >= NSGA-II", f"{hv_t:.5f} vs {hv_n:.5f}", "", hv_ok, hv_ok),
@@ -518,7 +510,8 @@ def main(argv=None) -> int:
     print("-" * (w + 45))
     for name, v_wall, v_cpu, ok_wall, ok_cpu in targets:
         print(f"{name:<{w}}  {v_wall:>20}  {v_cpu:>9}  {verdict(ok_wall):4}  {verdict(ok_cpu):4}")
-    print("pass/fail on the wall median (the target), and for reference on the CPU median")
+    print("each ratio: the median over the rounds of the ratio within a round; pass/fail on wall time (the "
+          "target), and for reference on CPU time")
     print(f"(time to NSGA-II's final hypervolume: coarse to fine {fmt_s(reach)} (whole front "
           f"{fmt_s(t_coarse.median)}, the walked front's points to 1e-6 in mass: largest difference "
           f"{same:.1e}); walking along the front {fmt_s(reach_walk)})")

@@ -7,9 +7,10 @@ Not a test: it prints medians (and inter-quartile ranges) of wall time on this m
    from the previous solution after C_T changes by 1e-3 (alternating up and back);
 2. a cold solve including the build: SizingProblem(study) + one solve from the default start;
 3. the exact integer optimum, optimize(study) (branch-and-bound, both lexicographic stages),
-   with the study's NLP built (optimize keeps it per process: sizing.problem.built) and from
-   nothing (the NLP built in the call), and once method="enumerate" (brute force) for the ratio
-   and a cross-check;
+   with the study's NLP built (optimize keeps it: sizing.problem.built) and from nothing (the
+   NLP built in the call), each against a cold solve timed just before it (the built NLP's, or
+   with its build: a ratio within the pair, as this machine's speed drifts), and once
+   method="enumerate" (brute force) for the ratio and a cross-check;
 4. scipy's SLSQP with finite-difference gradients on the same continuous problem (same variables,
    bounds, scaling and scaled rows g_i = violation/row_scale <= 0, evaluated on numpy floats by
    trenchopt.model.evaluate), minimising mass at the same fixed m, n, from Ipopt's cold start and
@@ -199,13 +200,19 @@ def main(argv=None) -> int:
     bb = Timing("3 optimize(study), branch_and_bound (NLP built)")
     first = Timing("  optimize(study), the study's first call (NLP built in it)")
     bb_stats = []
+    # each optimize paired with a cold solve timed just before it (the ratio is taken within
+    # the pair: this machine's speed drifts by up to 2x within minutes), on the built NLP and
+    # from nothing
+    paired_cold, paired_build = Timing(), Timing()
     for _ in range(n_opt):
+        paired_cold.run(problem.solve, MASS, fixed=fixed)
         t = clock()
         res = optimize(study)
         bb.add(*since(t))
         bb_stats.append(res.solver)
         if rel(res.objective_values["mass"], ref.objective_values["mass"]) > AGREE_RTOL:
             problems.append(f"optimize() not repeatable: mass {res.objective_values['mass']}")
+        paired_build.run(lambda: SizingProblem(study).solve(MASS, fixed=fixed))
         clear_built()
         t = clock()
         res = optimize(study)
@@ -219,9 +226,9 @@ def main(argv=None) -> int:
     cases += [bb, first]
     # issue 11, row 2: the exact integer optimum (both stages) against one cold solve, both of
     # the built NLP; and both from nothing (the build included on both sides), for information
-    targets.append((f"optimize() / one cold solve <= {TARGET_OPT:g}x", bb.median / solve_only.median,
-                    bb.median / solve_only.median <= TARGET_OPT))
-    ratios.append(("optimize() first call / cold solve with its build (wall)", f"{first.median / cold.median:.1f}"))
+    targets.append((f"optimize() / one cold solve <= {TARGET_OPT:g}x", bb.ratio(paired_cold),
+                    bb.ratio(paired_cold) <= TARGET_OPT))
+    ratios.append(("optimize() first call / cold solve with its build (wall)", f"{first.ratio(paired_build):.1f}"))
     if not args.no_enumerate:
         en = Timing("  optimize(study, method='enumerate'), once")
         t = clock()
@@ -327,7 +334,8 @@ def main(argv=None) -> int:
         print(f"{c.name:<{w}}  {len(c.wall):>4}  {fmt(c.median):>10}  {iqr:>10}  "
               f"{fmt(c.cpu_median):>10}  {target:>9}  {c.verdict():4}  {c.verdict(True):4}  {c.note}")
     print()
-    print("targets (issue 11: ratios of medians measured in this run)")
+    print("targets (issue 11, in this run: row 1 the median of each re-solve's own ratio; row 2 the median "
+          "of optimize() over the cold solve timed just before it)")
     for name, value, met in targets:
         print(f"  {name:<52} {value:7.2f}x  {'pass' if met else 'FAIL'}")
     print()

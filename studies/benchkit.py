@@ -65,6 +65,14 @@ class Timing:
     def cpu_median(self) -> float:
         return float(np.median(self.cpu))
 
+    def ratio(self, other: "Timing", cpu: bool = False) -> float:
+        """The median over the repeats of this case's time / `other`'s, repeat by repeat: the two
+        timed in turn, so that a drift of the machine's speed between them cancels."""
+        mine, theirs = (self.cpu, other.cpu) if cpu else (self.wall, other.wall)
+        if len(mine) != len(theirs):
+            raise ValueError("paired ratio: the two cases have different numbers of repeats")
+        return float(np.median(np.array(mine) / np.array(theirs)))
+
     def spread(self) -> str:
         return f"{min(self.wall):.3f}-{max(self.wall):.3f} s" if len(self.wall) > 1 else "-"
 
