@@ -362,9 +362,8 @@ class SizingProblem:
         listed: the least relaxation that makes the study feasible). start: a previous solution
         to start from; hot also reuses its multipliers with Ipopt's warm-start settings (for a
         nearby problem). sliver: the start is the optimum of the stage before, held by an
-        epsilon bound a hair above it (a lexicographic polish): where Newton cannot take the
-        new objective, Ipopt keeps the warm-start settings (about 10 iterations instead of 30 in
-        the thin feasible set). max_iter: Ipopt's iteration limit for this solve, if not its
+        epsilon bound a hair above it (a lexicographic polish): Ipopt with the warm-start
+        settings (about 10 iterations instead of 30 in the thin feasible set), not Newton first. max_iter: Ipopt's iteration limit for this solve, if not its
         default (IPOPT's max_iter)."""
         p = self.p0 if params is None else params
         lbz, ubz = self.bounds(fixed, box, p)
@@ -389,7 +388,10 @@ class SizingProblem:
         warm = start is not None and hot and start.elastic == is_elastic
         t0 = time.perf_counter()
         evaluated = self._newton.eval_time if self._newton is not None else 0.0
-        if warm and not is_elastic and self.newton:
+        # in a sliver Newton is not tried first: it starts on the earlier stage's optimum, a
+        # degenerate vertex, and ended there on multipliers of the wrong sign in 61 of 66
+        # slivers along the exact reference front and in all of optimize's (0.8 ms each)
+        if warm and not is_elastic and self.newton and not sliver:
             kkt = self._kkt().solve(start.z[: self.n_vars], start.lam_g, start.lam_x, lbz, ubz, lbg, ubg, args["p"])
             check_interrupted()  # CasADi's function calls swallow a Ctrl-C too
             if kkt is not None:
@@ -398,8 +400,8 @@ class SizingProblem:
                                    callback_time=self._newton.eval_time - evaluated)
             # the active set changed beyond what Newton mends: Ipopt from the point alone, with
             # its default barrier (measured 1.5 times as fast here as a start with the
-            # multipliers), except in a sliver (1.8 times slower there)
-            warm = sliver
+            # multipliers; a sliver keeps the warm start: 1.8 times slower without it)
+            warm = False
         if warm:
             args.update(lam_g0=start.lam_g, lam_x0=start.lam_x)
         solver = self._solver(warm, is_elastic, max_iter)
