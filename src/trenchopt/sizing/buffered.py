@@ -6,7 +6,9 @@ Ipopt spends in the model's own functions. Through the buffer interface the func
 arguments from numpy arrays it holds and writes its results into numpy arrays, in place.
 
 One instance holds one evaluation's memory: it is not for two threads at once (each thread
-builds its own NLP: see ``sizing.problem.built``).
+builds its own NLP: see ``sizing.problem.built``). That memory keeps counting its functions'
+calls and times (``n_call_*``, ``t_wall_*``, ``t_proc_*``) across evaluations, where a plain
+call starts them afresh: ``stats()`` gives them for the last call alone, as a plain call would.
 """
 from __future__ import annotations
 
@@ -28,6 +30,8 @@ class BufferedFunction:
         self._args = {function.name_in(i): np.zeros(function.numel_in(i)) for i in range(n_in)}
         self._results = {function.name_out(i): np.zeros(function.numel_out(i)) for i in range(n_out)}
         self._buffer, self._call = function.buffer()
+        self._totals: dict[str, float] = {}  # the memory's running counts and times
+        self._stats: dict = {}
         for i, a in enumerate(self._args.values()):
             self._buffer.set_arg(i, memoryview(a))
         for i, r in enumerate(self._results.values()):
@@ -39,9 +43,20 @@ class BufferedFunction:
             raise TypeError(f"{self.function.name()}: no argument {sorted(unknown)[0]!r}")
         for name, a in self._args.items():
             a[:] = np.ravel(args[name]) if name in args else self._defaults[name]
+        self._stats = {}  # until this call has returned (a Ctrl-C inside it, say)
         self._call()
+        stats = dict(self._buffer.stats())
+        for key, value in stats.items():
+            if key.startswith(_RUNNING) and isinstance(value, (int, float)):
+                stats[key] = value - self._totals.get(key, 0)
+                self._totals[key] = value
+        self._stats = stats
         return {name: r.copy() for name, r in self._results.items()}
 
     def stats(self) -> dict:
-        """The statistics of the last call (Ipopt's return status, iterations, timings)."""
-        return self._buffer.stats()
+        """The statistics of the last call (Ipopt's return status, iterations, and the calls
+        and times of the NLP's functions in that call)."""
+        return dict(self._stats)
+
+
+_RUNNING = ("n_call_", "t_wall_", "t_proc_")  # statistics the buffer's memory accumulates
