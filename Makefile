@@ -11,12 +11,18 @@ $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 
+# after an install: the Newton kernels compiled once into numba's cache (about 20 s), not in
+# the first sizing (sizing/kkt_kernels.py)
+PRECOMPILE := $(PY) -c "from trenchopt.sizing.kkt_kernels import precompile; precompile()"
+
 $(STAMP): pyproject.toml | $(PY)
 	$(PY) -m pip install --quiet -e .
+	$(PRECOMPILE)
 	touch $@
 
 $(TSTAMP): pyproject.toml | $(PY)
 	$(PY) -m pip install --quiet -e '.[test,bench]'
+	$(PRECOMPILE)
 	touch $@
 
 install: $(STAMP)

@@ -1,0 +1,425 @@
+"""The numerical steps of the active-set Newton re-solve (kkt.py), compiled by numba.
+
+A warm re-solve of the sizing NLP is a few Newton steps and active-set changes on a system of
+some thirty unknowns: each step is tiny, so what a plain numpy version costs is numpy's own
+per-call overhead (about 200 calls a re-solve, 1-2 us each, against 15 us for one evaluation
+of the model). Here each step is one compiled call. The model itself is evaluated by CasADi
+between these calls (kkt.py).
+
+The conventions are kkt.py's: an active set is a vector of +1 (at the upper bound), -1 (at
+the lower one) and 0 (inactive), over the rows (``rows``) and over the variables' bounds
+(``bounds``); a change of the active set is (kind, index, side) with kind ROW or BOUND, and
+NONE where there is none. Compiled once per machine and cached beside this file (numba's
+cache), so that a later process loads it in a fraction of a second.
+"""
+from __future__ import annotations
+
+import signal
+import threading
+
+import numpy as np
+from numba import njit
+
+TOL = 1e-10  # stationarity and active rows (scaled), as Ipopt's tol
+ACTIVE = 1e-6  # |multiplier| above this (relative to the largest): the row of a start is active
+SIGN_TOL = 1e-9  # a multiplier this far on the wrong side is still zero
+MAX_NEWTON = 8
+NONE, ROW, BOUND = -1, 0, 1
+CONVERGED, STEPPED, FAILED = 1, 0, -1
+
+
+@njit(cache=True)
+def start_sets(z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg):
+    """The start's point in the bounds, its active sets and multipliers. A start's row is active
+    where it carries a multiplier that matters (an interior point leaves tiny multipliers on
+    every row): above ACTIVE relative to the largest; an equality always; a variable outside a
+    new bound (a child's box) is on it."""
+    z = np.minimum(np.maximum(z0, lbx), ubx)
+    rows = _signs(lam_g0)
+    for i in range(len(rows)):
+        if lbg[i] == ubg[i]:
+            rows[i] = 1  # equalities (the exit-angle ties)
+        if (rows[i] == 1 and not np.isfinite(ubg[i])) or (rows[i] == -1 and not np.isfinite(lbg[i])):
+            rows[i] = 0
+    bounds = _signs(lam_x0)
+    for j in range(len(bounds)):
+        if z0[j] >= ubx[j]:
+            bounds[j] = 1
+        if z0[j] <= lbx[j]:
+            bounds[j] = -1
+        if lbx[j] == ubx[j]:
+            bounds[j] = 1
+    lam = np.zeros(len(rows))
+    for i in range(len(rows)):
+        if rows[i] != 0:
+            lam[i] = lam_g0[i]
+    return z, rows, bounds, lam
+
+
+@njit(cache=True)
+def _signs(multipliers):
+    """+1, -1 or 0 by each multiplier's sign where it exceeds ACTIVE of the largest (at least
+    1e-3): the constraint of a start is active where its multiplier matters."""
+    big = 1e-3
+    for v in multipliers:
+        big = max(big, abs(v))
+    big *= ACTIVE
+    signs = np.zeros(len(multipliers), np.int64)
+    for i in range(len(multipliers)):
+        if multipliers[i] > big:
+            signs[i] = 1
+        elif multipliers[i] < -big:
+            signs[i] = -1
+    return signs
+
+
+@njit(cache=True)
+def holds(inputs, z, p, lam) -> bool:
+    """The vector `inputs` is z, then p, then lam (the last evaluation's inputs are these)."""
+    n, n_p = len(z), len(p)
+    for j in range(n):
+        if inputs[j] != z[j]:
+            return False
+    for j in range(n_p):
+        if inputs[n + j] != p[j]:
+            return False
+    for j in range(len(lam)):
+        if inputs[n + n_p + j] != lam[j]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def hold(z, lam, rows, bounds, lbx, ubx):
+    """In place: no multiplier on an inactive row, every variable of an active bound on it."""
+    for i in range(len(rows)):
+        if rows[i] == 0:
+            lam[i] = 0.0
+    for j in range(len(bounds)):
+        if bounds[j] == 1:
+            z[j] = ubx[j]
+        elif bounds[j] == -1:
+            z[j] = lbx[j]
+
+
+@njit(cache=True)
+def independent(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx):
+    """Make the active constraints' normals linearly independent (in place): a degenerate
+    start, e.g. trench_width active while B sits on its own lower bound at the same value,
+    keeps the equalities, then rows, then variable bounds, each by the size of its
+    multiplier, and lets go of what depends on those kept (a row kept holds its variable)."""
+    n = J.shape[1]
+    active_rows, active_bounds = np.flatnonzero(rows), np.flatnonzero(bounds)
+    a_r, a_b = len(active_rows), len(active_bounds)
+    total = a_r + a_b
+    if total <= 1:
+        return
+    kinds = np.zeros(total, np.int64)
+    index = np.zeros(total, np.int64)
+    rank_key = np.zeros(total, np.int64)
+    size = np.zeros(total)
+    for c in range(a_r):
+        i = active_rows[c]
+        index[c], rank_key[c], size[c] = i, 0 if lbg[i] == ubg[i] else 1, abs(lam[i])
+    for c in range(a_b):
+        j = active_bounds[c]
+        kinds[a_r + c], index[a_r + c] = 1, j
+        rank_key[a_r + c], size[a_r + c] = 0 if lbx[j] == ubx[j] else 2, abs(lam_x[j])
+    by_size = np.argsort(-size, kind="mergesort")  # stable: by rank, then by size, then as listed
+    order = by_size[np.argsort(rank_key[by_size], kind="mergesort")]
+    normals = np.zeros((n, total))
+    for col in range(total):
+        k = order[col]
+        if kinds[k] == 0:
+            normals[:, col] = J[index[k]]
+        else:
+            normals[index[k], col] = 1.0
+    # Gram-Schmidt in that order: a column whose part outside the span of those kept before
+    # it is below 1e-10 of its length depends on them
+    basis = np.zeros((total, n))
+    kept = 0
+    for col in range(total):
+        k = order[col]
+        v = normals[:, col].copy()
+        if kept:
+            v = v - basis[:kept].T @ (basis[:kept] @ v)
+        residual = np.sqrt(np.sum(v ** 2))
+        if residual <= 1e-10 * max(1.0, np.sqrt(np.sum(normals[:, col] ** 2))):
+            if rank_key[k] != 0:
+                if kinds[k] == 0:
+                    rows[index[k]] = 0
+                else:
+                    bounds[index[k]] = 0
+            continue
+        basis[kept] = v / residual
+        kept += 1
+
+
+@njit(cache=True)
+def newton_setup(free, rows, lbg, ubg, J, grad, H):
+    """The active rows, their targets, and the variables that step: a free variable that
+    nothing active, no curvature and no gradient touches (T_act and X1 while mass is
+    minimised) makes the system singular, so it keeps its value in the step (stationarity in
+    it is checked at the end, every row by the caller)."""
+    act = np.flatnonzero(rows != 0)
+    target = np.empty(len(act))
+    for c in range(len(act)):
+        target[c] = ubg[act[c]] if rows[act[c]] == 1 else lbg[act[c]]
+    n = len(free)
+    touched = np.zeros(n, np.bool_)
+    for j in range(n):
+        touched[j] = grad[j] != 0.0
+        for i in range(n):
+            if H[i, j] != 0.0:
+                touched[j] = True
+        for c in range(len(act)):
+            if J[act[c], j] != 0.0:
+                touched[j] = True
+    step_vars = np.flatnonzero(free & touched)
+    return act, target, step_vars
+
+
+@njit(cache=True)
+def newton_step(z, lam, g, J, grad, H, act, target, step_vars, free, its, previous):
+    """One Newton iteration on the KKT system of the active rows `act` at (z, lam):
+    (CONVERGED, size) where it holds (z, lam unchanged), (STEPPED, size) with z, lam moved in
+    place, or (FAILED, size): not finite, a held variable not stationary, no longer converging
+    quadratically (not this active set's neighbourhood), or no step."""
+    a, k = len(act), len(step_vars)
+    lam_a = lam[act]
+    JA = J[act]  # the active rows, every column
+    stationarity = grad + JA.T @ lam_a
+    r_d = stationarity[step_vars]
+    r_p = g[act] - target
+    scale_d = max(1.0, np.sum(np.abs(lam_a)) / (100.0 * a)) if a else 1.0
+    size = max(np.max(np.abs(r_d)) / scale_d if k else 0.0, np.max(np.abs(r_p)) if a else 0.0)
+    if not np.isfinite(size):
+        return FAILED, size
+    if size <= TOL:
+        # stationary in every free variable, the ones held still included (their gradient
+        # vanished where the step began, not necessarily where it ended)
+        for j in range(len(free)):
+            if free[j] and abs(stationarity[j]) / scale_d > TOL:
+                return FAILED, size
+        return CONVERGED, size
+    if its == MAX_NEWTON or (its >= 2 and size > 0.5 * previous):
+        return FAILED, size
+    K = np.zeros((k + a, k + a))
+    for p in range(k):
+        for q in range(k):
+            K[p, q] = H[step_vars[p], step_vars[q]]
+        for c in range(a):
+            K[p, k + c] = JA[c, step_vars[p]]
+            K[k + c, p] = JA[c, step_vars[p]]
+    rhs = np.empty(k + a)
+    rhs[:k] = -r_d
+    rhs[k:] = -r_p
+    ok, step = linear_step(K, rhs)
+    if not ok:
+        return FAILED, size
+    for p in range(k):
+        z[step_vars[p]] += step[p]
+    for c in range(a):
+        lam[act[c]] += step[k + c]
+    return STEPPED, size
+
+
+@njit(cache=True)
+def linear_step(K, rhs):
+    """(True, step) with K step = rhs; least squares where K is singular: the minimum-norm step
+    along a direction the optimum does not fix (the point must still verify). False outside
+    the model's domain."""
+    if not (np.all(np.isfinite(K)) and np.all(np.isfinite(rhs))):
+        return False, rhs  # outside the model's domain: Ipopt's business
+    scale = max(1.0, np.max(np.abs(rhs))) if len(rhs) else 1.0
+    try:
+        step = np.linalg.solve(K, rhs)
+        if np.all(np.isfinite(step)) and (len(rhs) == 0 or np.max(np.abs(K @ step - rhs)) <= 1e-9 * scale):
+            return True, step
+    except Exception:  # singular (LAPACK's LU): least squares below
+        pass
+    try:
+        step = np.linalg.lstsq(K, rhs, rcond=1e-12)[0]
+    except Exception:
+        return False, rhs
+    return np.all(np.isfinite(step)), step
+
+
+@njit(cache=True)
+def bound_multipliers(grad, J, lam, bounds):
+    """The variables' bound multipliers that make the Lagrangian stationary (0 off bound)."""
+    stationarity = grad + J.T @ lam
+    return np.where(bounds != 0, -stationarity, 0.0)
+
+
+@njit(cache=True)
+def violation(z, lam, lam_x, g, rows, bounds, lbx, ubx, lbg, ubg):
+    """The worst departure from the KKT conditions, as the active-set change that mends it:
+    (ROW | BOUND, index, new side), or (NONE, 0, 0) when the point verifies."""
+    worst_row, wrong_row = 0, -np.inf
+    for i in range(len(rows)):
+        w = -rows[i] * lam[i] if rows[i] != 0 and lbg[i] != ubg[i] else -np.inf
+        if w > wrong_row:
+            worst_row, wrong_row = i, w
+    worst_bound, wrong_bound = 0, -np.inf
+    for j in range(len(bounds)):
+        w = -bounds[j] * lam_x[j] if bounds[j] != 0 and lbx[j] != ubx[j] else -np.inf
+        if w > wrong_bound:
+            worst_bound, wrong_bound = j, w
+    if max(wrong_row, wrong_bound) > SIGN_TOL:
+        if wrong_row >= wrong_bound:
+            return ROW, worst_row, 0
+        return BOUND, worst_bound, 0
+    i_over, over = 0, -np.inf
+    for i in range(len(rows)):
+        v = max(g[i] - ubg[i], lbg[i] - g[i]) if rows[i] == 0 else -np.inf
+        if v > over:
+            i_over, over = i, v
+    j_out, out = 0, -np.inf
+    for j in range(len(bounds)):
+        span = max(1.0, max(abs(lbx[j]), abs(ubx[j])))
+        v = max(z[j] - ubx[j], lbx[j] - z[j]) / span if bounds[j] == 0 else -np.inf
+        if v > out:
+            j_out, out = j, v
+    if max(over, out) > TOL:
+        if over >= out:
+            return ROW, i_over, 1 if g[i_over] > ubg[i_over] else -1
+        return BOUND, j_out, 1 if z[j_out] > ubx[j_out] else -1
+    return NONE, 0, 0
+
+
+@njit(cache=True)
+def blocking(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx, kind, index, side):
+    """The active constraint that must leave when constraint (kind, index) enters on `side`
+    and its normal depends linearly on the active ones' (the dual ratio test of an active-set
+    method): (1, kind, index) of the one to leave, (0, ., .) if the entering one is
+    independent, (-1, ., .) if no inequality can leave."""
+    n = J.shape[1]
+    act_rows, act_bounds = np.flatnonzero(rows), np.flatnonzero(bounds)
+    a_r, a_b = len(act_rows), len(act_bounds)
+    if a_r + a_b == 0:
+        return 0, NONE, 0
+    N = np.zeros((n, a_r + a_b))
+    multipliers = np.zeros(a_r + a_b)
+    inequality = np.zeros(a_r + a_b, np.bool_)
+    for c in range(a_r):
+        i = act_rows[c]
+        N[:, c] = rows[i] * J[i]
+        multipliers[c], inequality[c] = rows[i] * lam[i], lbg[i] != ubg[i]
+    for c in range(a_b):
+        j = act_bounds[c]
+        N[j, a_r + c] = bounds[j]
+        multipliers[a_r + c], inequality[a_r + c] = bounds[j] * lam_x[j], lbx[j] != ubx[j]
+    entering = np.zeros(n)
+    if kind == ROW:
+        entering[:] = side * J[index]
+    else:
+        entering[index] = side
+    try:
+        alpha = np.linalg.lstsq(N, entering, rcond=1e-12)[0]
+    except Exception:
+        return -1, NONE, 0
+    if not np.all(np.isfinite(alpha)):
+        return -1, NONE, 0
+    if np.sqrt(np.sum((N @ alpha - entering) ** 2)) > 1e-9 * max(1.0, np.sqrt(np.sum(entering ** 2))):
+        return 0, NONE, 0  # independent: it can simply join
+    best, leave = np.inf, -1
+    for c in range(a_r + a_b):
+        if inequality[c] and alpha[c] > 1e-12 and multipliers[c] / alpha[c] < best:
+            best, leave = multipliers[c] / alpha[c], c
+    if leave < 0:
+        return -1, NONE, 0
+    if leave < a_r:
+        return 1, ROW, act_rows[leave]
+    return 1, BOUND, act_bounds[leave - a_r]
+
+
+@njit(cache=True)
+def is_minimum(H, J, rows, bounds) -> bool:
+    """The Hessian of the Lagrangian is positive semidefinite on the null space of the active
+    rows, in the free variables (a flat direction is a set of equal optima, not a saddle)."""
+    free = np.flatnonzero(bounds == 0)
+    nf = len(free)
+    if nf == 0:
+        return True
+    Hf = np.empty((nf, nf))
+    for p in range(nf):
+        for q in range(nf):
+            Hf[p, q] = H[free[p], free[q]]
+    act = np.flatnonzero(rows != 0)
+    if len(act):
+        JA = np.empty((len(act), nf))
+        for c in range(len(act)):
+            for q in range(nf):
+                JA[c, q] = J[act[c], free[q]]
+        if not np.all(np.isfinite(JA)):
+            return False
+        _, s, vt = np.linalg.svd(JA, full_matrices=True)
+        rank = 0
+        for v in s:
+            if v > 1e-10 * max(1.0, s[0]):
+                rank += 1
+        Z = np.ascontiguousarray(vt[rank:].T)
+    else:
+        Z = np.eye(nf)
+    if Z.shape[1] == 0:
+        return True
+    if not np.all(np.isfinite(Hf)):
+        return False
+    reduced = Z.T @ Hf @ Z
+    # the smallest eigenvalue above -c: reduced + c I is positive definite (Cholesky)
+    c = 1e-8 * max(1.0, np.max(np.abs(Hf)))
+    try:
+        np.linalg.cholesky(0.5 * (reduced + reduced.T) + c * np.eye(reduced.shape[0]))
+    except Exception:
+        return False
+    return True
+
+
+def load() -> None:
+    """Every kernel ready (from numba's cache, or compiled into it) before a solve uses one,
+    with Ctrl-C held meanwhile: an interrupt inside numba's loader leaves llvmlite's objects
+    half built (their destructors then print tracebacks at exit), so an interrupt that comes
+    during the load is delivered right after it, to the handler that was in place."""
+    global _loaded
+    if _loaded:
+        return
+    if threading.current_thread() is not threading.main_thread():
+        precompile()  # only the main thread receives Python's SIGINT handler
+        _loaded = True
+        return
+    came = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: came.append(frame))
+    try:
+        precompile()
+        _loaded = True
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if came:
+        if callable(previous):
+            previous(signal.SIGINT, came[0])
+        elif previous == signal.SIG_DFL:
+            signal.raise_signal(signal.SIGINT)
+
+
+_loaded = False
+
+
+def precompile() -> None:
+    """Compile every kernel for the argument types kkt.py passes (and so fill numba's cache):
+    `make install` runs it, so that no first sizing waits about 20 s for the compiler."""
+    f, i, b = np.float64, np.int64, np.bool_
+    z, lam, lam_x = np.array([0.5, 0.5]), np.array([1.0]), np.zeros(2)
+    lbx, ubx, lbg, ubg = np.zeros(2), np.ones(2), np.array([-np.inf]), np.array([0.0])
+    J, H, grad, g = np.array([[1.0, 1.0]]), np.eye(2), np.array([1.0, 1.0]), np.array([0.0])
+    rows, bounds, free = np.array([1], i), np.zeros(2, i), np.ones(2, b)
+    z, rows, bounds, lam = start_sets(z, lam, lam_x, lbx, ubx, lbg, ubg)
+    holds(np.zeros(5), z, np.zeros(2, f), lam)
+    independent(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx)
+    hold(z, lam, rows, bounds, lbx, ubx)
+    act, target, step_vars = newton_setup(free, rows, lbg, ubg, J, grad, H)
+    newton_step(z, lam, g, J, grad, H, act, target, step_vars, free, 0, np.inf)
+    lam_x = bound_multipliers(grad, J, lam, bounds)
+    violation(z, lam, lam_x, g, rows, bounds, lbx, ubx, lbg, ubg)
+    blocking(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx, ROW, 0, 1)
+    is_minimum(H, J, rows, bounds)
