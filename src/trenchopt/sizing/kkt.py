@@ -53,21 +53,20 @@ class ActiveSetNewton:
         lam = ca.SX.sym("lam", g.shape[0])
         hessian, _ = ca.hessian(f + ca.dot(lam, g), z)
         n, m = z.shape[0], g.shape[0]
-        # one dense output vector (column-major blocks): one conversion to numpy per evaluation
-        parts = [f, g, ca.vec(ca.densify(ca.jacobian(g, z))), ca.densify(ca.gradient(f, z)),
+        # f, g, J (row by row), grad f and the Hessian, each written into an array of its own
+        # through CasADi's buffer interface: no conversion of arguments or results (converting
+        # numpy arrays to CasADi matrices costs several times the evaluation)
+        parts = [f, g, ca.vec(ca.densify(ca.jacobian(g, z)).T), ca.densify(ca.gradient(f, z)),
                  ca.vec(ca.densify(hessian))]
         inputs = ca.vertcat(z, p, lam)
-        self._parts = ca.Function("kkt_parts", [inputs], [ca.vertcat(*parts)])
+        self._parts = ca.Function("kkt_parts", [inputs], parts)
         self.n, self.m = n, m
-        self._cuts = np.cumsum([1, m, m * n, n, n * n])
-        # evaluated through CasADi's buffer interface: no conversion of arguments or results
-        # (converting numpy arrays to CasADi matrices costs several times the evaluation)
         self._in = np.zeros(inputs.shape[0])
-        self._out = np.zeros(int(self._cuts[-1]))
+        self._out = (np.zeros(1), np.zeros(m), np.zeros((m, n)), np.zeros(n), np.zeros((n, n)))
         self._buffer, self._call = self._parts.buffer()
         self._buffer.set_arg(0, memoryview(self._in))
-        self._buffer.set_res(0, memoryview(self._out))
-        self._n_p = p.shape[0]
+        for i, array in enumerate(self._out):
+            self._buffer.set_res(i, memoryview(array.reshape(-1)))
         self.eval_time = 0.0  # seconds spent evaluating the NLP's functions, in all solves
         self._last = None  # the last evaluation's (f, g, J, grad, H), for the inputs in self._in
 
@@ -75,18 +74,14 @@ class ActiveSetNewton:
         """f, g, J, grad f and the Hessian of the Lagrangian at (z, p, lam); the last evaluation
         again where its inputs are the same (a Newton run that starts where the one before
         ended, with no multiplier changed). The function is pure: the memory changes no result."""
-        n, m, n_p = self.n, self.m, self._n_p
-        if self._last is not None and kernels.holds(self._in, z, p, lam):
+        if kernels.stage(self._in, z, p, lam) and self._last is not None:
             return self._last
         self._last = None  # until this evaluation has succeeded (a Ctrl-C inside it, say)
-        self._in[:n], self._in[n:n + n_p], self._in[n + n_p:] = z, p, lam
         t0 = time.perf_counter()
         self._call()
         self.eval_time += time.perf_counter() - t0  # the model's own cost (a benchmark reads it)
-        out = self._out.copy()
-        a, b, c, d, _ = self._cuts
-        J = np.ascontiguousarray(out[b:c].reshape(n, m).T)  # the compiled steps take C order
-        self._last = float(out[0]), out[a:b], J, out[c:d], out[d:].reshape(n, n)
+        f, g, J, grad, H = self._out
+        self._last = float(f[0]), g.copy(), J.copy(), grad.copy(), H.copy()
         return self._last
 
     def solve(self, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p) -> NewtonResult | None:

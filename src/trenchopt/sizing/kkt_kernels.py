@@ -74,19 +74,22 @@ def _signs(multipliers):
 
 
 @njit(cache=True)
-def holds(inputs, z, p, lam) -> bool:
-    """The vector `inputs` is z, then p, then lam (the last evaluation's inputs are these)."""
+def stage(inputs, z, p, lam) -> bool:
+    """True where the vector `inputs` is z, then p, then lam already (the last evaluation's
+    inputs are these); else it is made so, and False."""
     n, n_p = len(z), len(p)
+    same = True
     for j in range(n):
-        if inputs[j] != z[j]:
-            return False
+        same = same and inputs[j] == z[j]
     for j in range(n_p):
-        if inputs[n + j] != p[j]:
-            return False
+        same = same and inputs[n + j] == p[j]
     for j in range(len(lam)):
-        if inputs[n + n_p + j] != lam[j]:
-            return False
-    return True
+        same = same and inputs[n + n_p + j] == lam[j]
+    if not same:
+        inputs[:n] = z
+        inputs[n:n + n_p] = p
+        inputs[n + n_p:] = lam
+    return same
 
 
 @njit(cache=True)
@@ -414,7 +417,7 @@ def precompile() -> None:
     J, H, grad, g = np.array([[1.0, 1.0]]), np.eye(2), np.array([1.0, 1.0]), np.array([0.0])
     rows, bounds, free = np.array([1], i), np.zeros(2, i), np.ones(2, b)
     z, rows, bounds, lam = start_sets(z, lam, lam_x, lbx, ubx, lbg, ubg)
-    holds(np.zeros(5), z, np.zeros(2, f), lam)
+    stage(np.zeros(5), z, np.zeros(2, f), lam)
     independent(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx)
     hold(z, lam, rows, bounds, lbx, ubx)
     act, target, step_vars = newton_setup(free, rows, lbg, ubg, J, grad, H)
