@@ -40,3 +40,37 @@ def test_warm_re_solves_equal_ipopt_from_its_cold_start(fixed, unique):
         by_newton += warm.method == "newton"
     assert d is None or d.lower == d.upper  # the trench depth is the study's (not a variable here)
     assert by_newton >= 16
+
+
+def test_an_interrupt_while_the_kernels_load_comes_right_after_the_load(monkeypatch):
+    """kkt_kernels.load holds Ctrl-C while numba loads its kernels (an interrupt inside numba's
+    loader leaves llvmlite's objects half built) and delivers it to the handler in place once
+    the load is done; a handler that Python did not install (a C host's) is left alone."""
+    import os
+    import signal
+    import time
+
+    from trenchopt.sizing import kkt_kernels as kernels
+
+    def load_interrupted():
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.05)  # the signal arrives while "loading"
+        loaded.append(True)
+
+    loaded = []
+    monkeypatch.setattr(kernels, "_loaded", False)
+    monkeypatch.setattr(kernels, "precompile", load_interrupted)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            kernels.load()
+        assert loaded == [True] and kernels._loaded
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+        monkeypatch.setattr(kernels, "_loaded", False)
+        monkeypatch.setattr(kernels, "precompile", lambda: loaded.append(signal.getsignal(signal.SIGINT)))
+        monkeypatch.setattr(kernels.signal, "getsignal", lambda signum: None)
+        kernels.load()  # no swap of a handler it cannot restore
+        assert loaded == [True, None] and kernels._loaded
+    finally:
+        signal.signal(signal.SIGINT, previous)

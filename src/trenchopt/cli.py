@@ -812,6 +812,9 @@ def _reliability_fronts(s, out, chosen, method, points) -> None:
         click.echo(f"{front}\n  -> {target}/")
 
 
+INTERRUPTED = 130  # the exit code of a run stopped by Ctrl-C (128 + SIGINT)
+
+
 def main(argv=None) -> int:
     """Entry point: runs the CLI, turns a TrenchoptError into one line and its exit code, and
     Ctrl-C into one line and exit code 130 (also where CasADi swallowed it: ``interrupts``)."""
@@ -830,7 +833,7 @@ def main(argv=None) -> int:
         return err.exit_code
     except (click.exceptions.Abort, KeyboardInterrupt):
         click.echo("trenchopt: interrupted", err=True)
-        return 130
+        return INTERRUPTED
     except OSError as err:  # an output that cannot be written: the user's path, one line
         click.echo(f"trenchopt: error: {err.filename or ''}: {err.strerror or err}", err=True)
         return 2
@@ -840,13 +843,31 @@ def main(argv=None) -> int:
     except Exception:
         if received():  # the interrupt, come back through a C extension as another error
             click.echo("trenchopt: interrupted", err=True)
-            return 130
+            return INTERRUPTED
         raise
     return code if isinstance(code, int) else 0
 
 
 def entry() -> None:
-    sys.exit(main())
+    code = main()
+    if code == INTERRUPTED:
+        _end_interrupted()
+    sys.exit(code)
+
+
+
+def _end_interrupted() -> None:
+    """End an interrupted run at once. What it wrote is flushed and closed already (by main's
+    handlers and the runs' own finally blocks), so the process ends without the interpreter's
+    teardown, which spends 0.1-0.3 s freeing CasADi's and numba's libraries; multiprocessing's
+    exit work still runs (it ends a pool's helper processes and removes their directory)."""
+    import multiprocessing.util
+    import os
+
+    multiprocessing.util._exit_function()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(INTERRUPTED)
 
 
 if __name__ == "__main__":

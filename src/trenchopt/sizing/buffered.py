@@ -44,14 +44,22 @@ class BufferedFunction:
         for name, a in self._args.items():
             a[:] = np.ravel(args[name]) if name in args else self._defaults[name]
         self._stats = {}  # until this call has returned (a Ctrl-C inside it, say)
-        self._call()
+        try:
+            self._call()
+        except BaseException:
+            self._per_call()  # the memory counted this call too: not the next one's
+            raise
+        self._stats = self._per_call()
+        return {name: r.copy() for name, r in self._results.items()}
+
+    def _per_call(self) -> dict:
+        """The memory's statistics, its running counts and times as the last call's alone."""
         stats = dict(self._buffer.stats())
         for key, value in stats.items():
             if key.startswith(_RUNNING) and isinstance(value, (int, float)):
                 stats[key] = value - self._totals.get(key, 0)
                 self._totals[key] = value
-        self._stats = stats
-        return {name: r.copy() for name, r in self._results.items()}
+        return stats
 
     def stats(self) -> dict:
         """The statistics of the last call (Ipopt's return status, iterations, and the calls

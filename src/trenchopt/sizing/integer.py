@@ -86,6 +86,7 @@ def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolutio
     start without the limit: the same solve, and the same result, as had it not been limited."""
     limited = start is not None and not kw.get("elastic")
     sol = record.record(problem.solve(start=start, max_iter=WARM_ITERATIONS if limited else None, **kw))
+    check = None  # the elastic problem from the same start, solved once
     if limited and sol.status == ITERATION_LIMIT:
         check = record.record(problem.solve(start=start, hot=False, **{**kw, "elastic": True}))
         if not thorough and _relaxation_needed(problem, check):
@@ -94,7 +95,8 @@ def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolutio
     if sol.success:
         return sol
     if sol.status == INFEASIBLE:
-        check = record.record(problem.solve(start=start, hot=False, **{**kw, "elastic": True}))
+        if check is None:
+            check = record.record(problem.solve(start=start, hot=False, **{**kw, "elastic": True}))
         if check.success and not problem.needs_relaxation(check):
             alt = record.record(problem.solve(start=check, hot=False, **kw))
             if alt.success:

@@ -33,6 +33,10 @@ from . import kkt_kernels as kernels
 
 MAX_CHANGES = 4
 
+# the compiled kernels ready when this module is (from numba's cache): a sweep's first re-solve,
+# and a Ctrl-C in it, do not wait for the loader
+kernels.load()
+
 
 @dataclass
 class NewtonResult:
@@ -48,7 +52,6 @@ class ActiveSetNewton:
     """Newton on the KKT system of an NLP {x, p, f, g} (CasADi SX), built once."""
 
     def __init__(self, nlp: dict):
-        kernels.load()
         z, p, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
         lam = ca.SX.sym("lam", g.shape[0])
         hessian, _ = ca.hessian(f + ca.dot(lam, g), z)
@@ -60,7 +63,7 @@ class ActiveSetNewton:
                  ca.vec(ca.densify(hessian))]
         inputs = ca.vertcat(z, p, lam)
         self._parts = ca.Function("kkt_parts", [inputs], parts)
-        self.n, self.m = n, m
+        self.n, self.m, self._n_p = n, m, p.shape[0]
         self._in = np.zeros(inputs.shape[0])
         self._out = (np.zeros(1), np.zeros(m), np.zeros((m, n)), np.zeros(n), np.zeros((n, n)))
         self._buffer, self._call = self._parts.buffer()
@@ -89,7 +92,7 @@ class ActiveSetNewton:
         None (then solve with Ipopt). The numerical steps are compiled (kkt_kernels.py)."""
         t0 = time.perf_counter()
         n, m = self.n, self.m
-        if len(lam_g0) != m or len(lam_x0) != n:
+        if len(lam_g0) != m or len(lam_x0) != n or len(p) != self._n_p:
             return None
         z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg = (np.ascontiguousarray(a, dtype=float)
                                                    for a in (z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg))
@@ -106,6 +109,8 @@ class ActiveSetNewton:
             iterations += its
             lam_x = kernels.bound_multipliers(grad, J, lam, bounds)
             kind, index, side = kernels.violation(z, lam, lam_x, g, rows, bounds, lbx, ubx, lbg, ubg)
+            if kind == kernels.INVALID:
+                return None
             if kind == kernels.NONE:
                 if not kernels.is_minimum(H, J, rows, bounds):
                     return None

@@ -24,7 +24,7 @@ TOL = 1e-10  # stationarity and active rows (scaled), as Ipopt's tol
 ACTIVE = 1e-6  # |multiplier| above this (relative to the largest): the row of a start is active
 SIGN_TOL = 1e-9  # a multiplier this far on the wrong side is still zero
 MAX_NEWTON = 8
-NONE, ROW, BOUND = -1, 0, 1
+NONE, ROW, BOUND, INVALID = -1, 0, 1, -2
 CONVERGED, STEPPED, FAILED = 1, 0, -1
 
 
@@ -196,8 +196,8 @@ def newton_step(z, lam, g, J, grad, H, act, target, step_vars, free, its, previo
     r_p = g[act] - target
     scale_d = max(1.0, np.sum(np.abs(lam_a)) / (100.0 * a)) if a else 1.0
     size = max(np.max(np.abs(r_d)) / scale_d if k else 0.0, np.max(np.abs(r_p)) if a else 0.0)
-    if not np.isfinite(size):
-        return FAILED, size
+    if not (np.isfinite(size) and np.all(np.isfinite(r_d)) and np.all(np.isfinite(r_p))):
+        return FAILED, size  # outside the model's domain (max() passes over a NaN)
     if size <= TOL:
         # stationary in every free variable, the ones held still included (their gradient
         # vanished where the step began, not necessarily where it ended)
@@ -258,7 +258,11 @@ def bound_multipliers(grad, J, lam, bounds):
 @njit(cache=True)
 def violation(z, lam, lam_x, g, rows, bounds, lbx, ubx, lbg, ubg):
     """The worst departure from the KKT conditions, as the active-set change that mends it:
-    (ROW | BOUND, index, new side), or (NONE, 0, 0) when the point verifies."""
+    (ROW | BOUND, index, new side), (NONE, 0, 0) when the point verifies, or (INVALID, 0, 0)
+    where a row, a variable or a multiplier is not a number (outside the model's domain)."""
+    if not (np.all(np.isfinite(g)) and np.all(np.isfinite(z)) and np.all(np.isfinite(lam))
+            and np.all(np.isfinite(lam_x))):
+        return INVALID, 0, 0
     worst_row, wrong_row = 0, -np.inf
     for i in range(len(rows)):
         w = -rows[i] * lam[i] if rows[i] != 0 and lbg[i] != ubg[i] else -np.inf
@@ -387,17 +391,17 @@ def load() -> None:
     global _loaded
     if _loaded:
         return
-    if threading.current_thread() is not threading.main_thread():
-        precompile()  # only the main thread receives Python's SIGINT handler
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) is None:
+        precompile()  # Python's handler is the main thread's (None: one a C host installed, kept)
         _loaded = True
         return
     came = []
     previous = signal.signal(signal.SIGINT, lambda signum, frame: came.append(frame))
     try:
         precompile()
-        _loaded = True
     finally:
         signal.signal(signal.SIGINT, previous)
+    _loaded = True
     if came:
         if callable(previous):
             previous(signal.SIGINT, came[0])

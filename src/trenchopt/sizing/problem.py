@@ -103,7 +103,10 @@ class NLPSolution:
 
 
 class SizingProblem:
-    """The study's NLP. ``objectives`` lists every objective a solve may weight or bound."""
+    """The study's NLP. ``objectives`` lists every objective a solve may weight or bound.
+
+    One thread at a time: its solves share their memory (Ipopt's and Newton's buffers);
+    ``built`` keeps one per thread."""
 
     def __init__(self, study: Study, objectives: Sequence[str] | None = None,
                  contexts: Sequence[Context] | None = None, newton: bool = True):
