@@ -268,3 +268,13 @@ def test_a_warm_node_solve_stopped_at_its_limit_gives_the_unlimited_verdict(monk
         else:
             assert full.status == limited.status == integer.INFEASIBLE
             assert limited_record.iterations < full_record.iterations
+
+
+def test_every_solve_is_counted_with_its_status(ref_result):
+    """The solver statistics count each solve once with its status, the lexicographic polish and
+    the first objective's re-solve included, and an infeasible study's diagnosis (a reviewer
+    adds the statuses up to the solves)."""
+    infeasible = optimize(reference().with_limits(vdot_required=0.05))
+    assert infeasible.status == "infeasible"
+    for solver in (ref_result.solver, infeasible.solver):
+        assert sum(solver["statuses"].values()) == solver["solves"] > 0

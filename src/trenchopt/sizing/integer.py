@@ -57,6 +57,13 @@ class IntegerOptimum:
         self.wall_time += sol.wall_time
         return sol
 
+    def add_to(self, solver: dict) -> None:
+        """Count this search's solves, with their statuses, into a result's solver statistics."""
+        solver["solves"] = solver.get("solves", 0) + self.solves
+        statuses = solver.setdefault("statuses", {})
+        for status, count in self.statuses.items():
+            statuses[status] = statuses.get(status, 0) + count
+
     @property
     def infeasible(self) -> bool:
         """No solution, and every choice proven infeasible (none unresolved)."""

@@ -94,13 +94,14 @@ def diagnose(problem: SizingProblem, study, method: str, solver: dict, failed: I
     relaxations, alone = [], None
     for i in violated:  # can this constraint alone be relaxed into feasibility, and by how much?
         single = search(problem, {}, elastic=[i])
-        solver["solves"] += single.solves
+        single.add_to(solver)
         if single.solution is not None:
             alone = alone or single.solution
             relaxations.append(doctor.alone(single.solution, i))
     if not relaxations:  # only together: report the combined least relaxation
         relaxations = doctor.together(sol, violated)
-    solver["solves"] += doctor.solves
+    for found in doctor.searches:
+        found.add_to(solver)
     shown = alone or sol
     outputs = problem.design(shown.z)
     return SizingResult(status="infeasible", design={k: outputs[k] for k in problem.var_names}, outputs=outputs,
@@ -129,7 +130,7 @@ class _Doctor:
 
     def __init__(self, problem: SizingProblem, study, search):
         self.problem, self.study, self.search = problem, study, search
-        self.solves = 0
+        self.searches: list = []  # the searches it ran (their solves count in the result)
 
     # -- the relaxations ----------------------------------------------------------------------
     def alone(self, sol: NLPSolution, i: int) -> Relaxation:
@@ -322,7 +323,7 @@ class _Doctor:
         except InputError:
             return None
         found = self.search(cured, {})
-        self.solves += found.solves
+        self.searches.append(found)
         return None if found.solution is None else _variables(cured, found.solution.z, cured.p0)
 
 

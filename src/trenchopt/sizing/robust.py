@@ -542,7 +542,7 @@ def _failure(problem: RouteProblem, study: Study, objective, sized: SizingResult
     diagnosis = []
     if sized.status == "infeasible":
         elastic = elastic_search(problem, method, eps or None)
-        solver["solves"] += elastic.solves
+        elastic.add_to(solver)
         if elastic.solution is not None:
             slacks = problem.slacks(elastic.solution)
             from ..quantities import quantity

@@ -109,8 +109,7 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
                      "the result is the previous stage's optimum")
     final, integers = final_stage.solution, final_stage.integers
     for name in polish:
-        polished = problem.solve({name: 1.0}, fixed=integers, eps=bounds, start=final, sliver=True)
-        solver["solves"] += 1
+        polished = _counted(solver, problem.solve({name: 1.0}, fixed=integers, eps=bounds, start=final, sliver=True))
         if polished.success:
             final = polished
             value = polished.f * problem.objective_scale[problem.objectives.index(name)]
@@ -119,8 +118,7 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
     # solve when it chose the same integers (its optimum value is the same), else a re-solve
     primary = stages[0].solution
     if stages[0].integers != integers:
-        primary = problem.solve({objective[0]: 1.0}, fixed=integers, eps=eps, start=final)
-        solver["solves"] += 1
+        primary = _counted(solver, problem.solve({objective[0]: 1.0}, fixed=integers, eps=eps, start=final))
     if not primary.success:
         primary = stages[0].solution
         notes.append("multipliers from the first stage's integer choice")
@@ -170,6 +168,15 @@ def _failure(study: Study, objective, solver: dict, failed: IntegerOptimum) -> S
                         status="infeasible" if infeasible else "solver_failure", success=False,
                         objective_values={}, design={}, outputs={}, constraints=(), solver=solver,
                         notes=(why,))
+
+
+def _counted(solver: dict, sol: NLPSolution) -> NLPSolution:
+    """`sol`, a solve after the searches (a polish, a re-solve), counted in their statistics."""
+    solver["solves"] += 1
+    solver["iterations"] += sol.iterations
+    solver["ipopt_time"] += sol.wall_time
+    solver["statuses"][sol.status] = solver["statuses"].get(sol.status, 0) + 1
+    return sol
 
 
 def _solver_stats(problem: SizingProblem, method: str, stages: Sequence[IntegerOptimum]) -> dict:
