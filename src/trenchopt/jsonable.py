@@ -1,6 +1,7 @@
 """Plain JSON data from results: dataclasses to dicts of their fields (as dataclasses.asdict,
 without its deep copies: plain builds new containers anyway), numpy scalars to Python, nan/inf
-to None (JSON has neither), tuples to lists. Used by result objects, checkpoints, report files and the CLI's --json alike.
+to None (JSON has neither), tuples to lists. Used by result objects, checkpoints, report files
+and the CLI's --json alike.
 
 ``dumps`` is the one way trenchopt writes JSON text: always valid JSON (``allow_nan=False``, so
 a non-finite number that escaped ``plain`` raises instead of printing ``Infinity``); ``loads``

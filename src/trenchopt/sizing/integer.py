@@ -58,8 +58,10 @@ class IntegerOptimum:
         return sol
 
     def add_to(self, solver: dict) -> None:
-        """Count this search's solves, with their statuses, into a result's solver statistics."""
-        solver["solves"] = solver.get("solves", 0) + self.solves
+        """Count this search's solves (their iterations, Ipopt's time and statuses) into a
+        result's solver statistics."""
+        for key, value in (("solves", self.solves), ("iterations", self.iterations), ("ipopt_time", self.wall_time)):
+            solver[key] = solver.get(key, 0) + value
         statuses = solver.setdefault("statuses", {})
         for status, count in self.statuses.items():
             statuses[status] = statuses.get(status, 0) + count

@@ -366,8 +366,8 @@ class SizingProblem:
         to start from; hot also reuses its multipliers with Ipopt's warm-start settings (for a
         nearby problem). sliver: the start is the optimum of the stage before, held by an
         epsilon bound a hair above it (a lexicographic polish): Ipopt with the warm-start
-        settings (about 10 iterations instead of 30 in the thin feasible set), not Newton first. max_iter: Ipopt's iteration limit for this solve, if not its
-        default (IPOPT's max_iter)."""
+        settings (about 10 iterations instead of 30 in the thin feasible set), not Newton first.
+        max_iter: Ipopt's iteration limit for this solve, if not its default (IPOPT's)."""
         p = self.p0 if params is None else params
         lbz, ubz = self.bounds(fixed, box, p)
         is_elastic = elastic is not False

@@ -172,23 +172,20 @@ def _failure(study: Study, objective, solver: dict, failed: IntegerOptimum) -> S
 
 def _counted(solver: dict, sol: NLPSolution) -> NLPSolution:
     """`sol`, a solve after the searches (a polish, a re-solve), counted in their statistics."""
-    solver["solves"] += 1
-    solver["iterations"] += sol.iterations
-    solver["ipopt_time"] += sol.wall_time
-    solver["statuses"][sol.status] = solver["statuses"].get(sol.status, 0) + 1
+    after = IntegerOptimum(None, {})
+    after.record(sol)
+    after.add_to(solver)
     return sol
 
 
 def _solver_stats(problem: SizingProblem, method: str, stages: Sequence[IntegerOptimum]) -> dict:
-    statuses: dict[str, int] = {}
+    solver = {"method": method, "solves": 0, "nodes": sum(s.nodes for s in stages),
+              "retried_nodes": sum(s.retried for s in stages),
+              "unresolved_choices": sum(len(s.unresolved) for s in stages),
+              "iterations": 0, "ipopt_time": 0.0, "build_time": problem.build_time, "statuses": {}}
     for s in stages:
-        for k, v in s.statuses.items():
-            statuses[k] = statuses.get(k, 0) + v
-    return {"method": method, "solves": sum(s.solves for s in stages), "nodes": sum(s.nodes for s in stages),
-            "retried_nodes": sum(s.retried for s in stages),
-            "unresolved_choices": sum(len(s.unresolved) for s in stages),
-            "iterations": sum(s.iterations for s in stages), "ipopt_time": sum(s.wall_time for s in stages),
-            "build_time": problem.build_time, "statuses": statuses}
+        s.add_to(solver)
+    return solver
 
 
 def _result(problem: SizingProblem, study: Study, objective, final: NLPSolution, primary: NLPSolution,
