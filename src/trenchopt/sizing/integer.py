@@ -176,22 +176,31 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
                 empty_regions: Collection[tuple] = ()) -> list[tuple[NLPSolution | None, dict, object]]:
     """Where the root of a search is solved from, each with its region of the drum radius (a
     box on R, or {} for the whole range) and the key its solution is kept under in
-    IntegerOptimum.roots (False: not kept): the given start, a front's other anchors and the
-    study's cold start (key None) on the whole range, then the cold start in each of R_REGIONS
-    log-spaced intervals of R (key: the interval). A start that carries roots (``start.roots``:
-    the previous point of a front, or the stage before in a lexicographic search) starts each
-    of them where that root ended. The physics has more than one basin in R (two on the
-    reference study, R near 0.17 m and 0.25 m) and a start can land in the worse one at the
-    root and in every node below it: in the random family (studies/random_family.py),
-    branch-and-bound without the regions missed 3 of 120 optima by up to 2 % (16.97 t against
-    16.75 t), each in the basin of the small drums. A region's tree keeps its R interval, so
-    its relaxations stay in its basin; the optimum is the best over the regions."""
+    IntegerOptimum.roots (False: not kept): the given start and a front's other anchors on the
+    whole range, then each of R_REGIONS log-spaced intervals of R (key: the interval), from the
+    cold start or, where the start carries roots (``start.roots``: the previous point of a
+    front, or the stage before in a lexicographic search), from where that root ended. The
+    physics has more than one basin in R (two on the reference study, R near 0.17 m and
+    0.25 m) and a start can land in the worse one at the root and in every node below it: in
+    the random family (studies/random_family.py), branch-and-bound without the regions missed
+    3 of 120 optima by up to 2 % (16.97 t against 16.75 t), each in the basin of the small
+    drums. A region's tree keeps its R interval, so its relaxations stay in its basin; the
+    optimum is the best over the regions. The regions cover R's whole range, so the cold start
+    on the whole range (key None) is a start only where R has no regions (R fixed); elsewhere
+    it is the search's last resort when no other start succeeds (``_last_resort``). Without
+    it, the random family's 120 optima equal the brute force as before, both lexicographic
+    stages equal enumeration (80 members), the reference fronts' masses are unchanged (to
+    1.2e-10), and every search (each stage, each point of a front) is one Ipopt solve shorter.
+    """
     before = (start.roots if start is not None else None) or {}
+    regions = r_regions(problem)
     if start is None:
-        starts: list[tuple[NLPSolution | None, dict, object]] = [(None, {}, None)]
+        starts: list[tuple[NLPSolution | None, dict, object]] = [] if regions else [(None, {}, None)]
     else:
-        starts = [(start, {}, False), *((s, {}, False) for s in extra_starts), (before.get(None), {}, None)]
-    starts += [(before.get(region), {"R": region}, region) for region in r_regions(problem)
+        starts = [(start, {}, False), *((s, {}, False) for s in extra_starts)]
+        if not regions:
+            starts.append((before.get(None), {}, None))
+    starts += [(before.get(region), {"R": region}, region) for region in regions
                if region not in empty_regions]
     return starts
 
@@ -214,10 +223,10 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     A node is pruned when its relaxation is infeasible or no better than the incumbent; the
     relaxation bounds its subtree where Ipopt finds the relaxation's global optimum, which the
     tests check against enumeration. Children start from their parent's solution; the root is
-    solved from every one of ``root_starts`` (the given start, a front's anchors, the cold
-    start or, in a later lexicographic stage, where the earlier stage's cold root ended, and
-    each interval of R), so that neither the cold start nor a warm start
-    carried along a front holds the search in a basin that is not the best. `incumbent`: an integer choice solved first
+    solved from every one of ``root_starts`` (the given start, a front's anchors, and each
+    interval of R from the cold start or from where the earlier root there ended), so that
+    neither the cold start nor a warm start carried along a front holds the search in a basin
+    that is not the best. `incumbent`: an integer choice solved first
     (a front's previous point, from `start` and from the root's solution), whose value prunes
     from the start. A node whose solve fails
     from every start (not as infeasible) is split without a bound, down to its integer
@@ -239,10 +248,12 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     if not names:  # one continuous problem: the best of its basins
         sol, held = None, False
         for k, (other, region, key) in enumerate(root_starts(problem, start, extra_starts, empty_regions)):
-            alt = node(other, thorough=k == 0, box=region or None)
+            alt = node(other, thorough=k == 0 and not region, box=region or None)
             _record_root(result, key, alt)
             if sol is None or (alt.success and (not sol.success or alt.f < sol.f - _tie(sol.f))):
                 sol, held = alt, bool(region)
+        if (sol is None or not sol.success) and r_regions(problem):
+            sol, held = _last_resort(result, node, {}), False
         if held:  # the best is a region's: on the whole range of R from its point (as a leaf below)
             sol = _off_region_edge(node, sol)
         result.nodes = 1
@@ -260,13 +271,19 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     basins: list[tuple[NLPSolution, dict]] = []  # (root solution, its region of R)
     failure = None
     for k, (other, region, key) in enumerate(root_starts(problem, start, extra_starts, empty_regions)):
-        sol = node(other, thorough=k == 0, box={**root, **region})
+        sol = node(other, thorough=k == 0 and not region, box={**root, **region})
         _record_root(result, key, sol)
         if not sol.success:
             failure = failure if failure is not None and sol.status == INFEASIBLE else sol
             continue
         if not any(_same_basin(problem, sol, b) for b, _ in basins):
             basins.append((sol, region))
+    if not basins and r_regions(problem):
+        sol = _last_resort(result, node, root)
+        if sol.success:
+            basins.append((sol, {}))
+        elif failure is None or sol.status != INFEASIBLE:
+            failure = sol  # a failure that proves nothing outweighs a finding of infeasibility
     if incumbent:  # a front's previous choice, from its own start and from the best root's basin
         firsts = [start] + [b for b, _ in sorted(basins, key=lambda b: b[0].f)[:1]]
         for first_start in firsts:
@@ -320,6 +337,15 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             if child[0] <= child[1]:
                 heapq.heappush(heap, (sol.f, next(counter), {**box, k: child}, sol, None, region))
     return result
+
+
+def _last_resort(result: IntegerOptimum, node, box: dict) -> NLPSolution:
+    """The root on the whole range of R from the cold start, thorough (a failure retried from
+    the problem's other starts): where R has regions, no start of ``root_starts`` succeeded,
+    and its verdict ends the search if it fails too."""
+    sol = node(None, thorough=True, box=box or None)
+    _record_root(result, None, sol)
+    return sol
 
 
 def _off_region_edge(solve, sol: NLPSolution, **kw) -> NLPSolution:

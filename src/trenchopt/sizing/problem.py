@@ -98,7 +98,8 @@ class NLPSolution:
     callback_time: float = 0.0  # of wall_time, the time spent evaluating the NLP's functions (the model)
     # the roots of the search that found it, by region of R ((lo, hi) -> NLPSolution): where the
     # next search along a front starts its regions (branch_and_bound); between the stages of
-    # one lexicographic search also None -> the cold start's root (never along a front)
+    # one lexicographic search also None -> the cold start's root, where R has no regions
+    # (never along a front)
     roots: dict | None = field(default=None, repr=False)
 
 

@@ -84,8 +84,8 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
         empty |= stage.empty_regions | {r for r, root in stage.roots.items()
                                         if r is not None and root.f * scale > bounds[name]}
         # the next stage starts each root where this one's ended, if that is within the bound
-        # now set (the cold start's root, say, at the optimum: the next stage starts in the thin
-        # set of this one's optima instead of from cold)
+        # now set (a region's root at the optimum, say: the next stage starts in the thin set
+        # of this one's optima instead of from cold)
         roots = {r: root for r, root in stage.roots.items() if root.f * scale <= bounds[name]}
         start = dataclasses.replace(stage.solution, roots=roots)
         # exhaustive: the next stage need only visit the choices that met this optimum
