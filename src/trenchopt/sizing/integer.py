@@ -88,12 +88,15 @@ def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolutio
     start and from the problem's other starts (drums across the radius range). Returns the first
     success, else the failure that says most: infeasible only if nothing contradicts it.
 
-    A solve from a start (a parent's solution, a front's previous point) is limited to
-    WARM_ITERATIONS: one that long is nearly always proving its node infeasible (from a start
-    nearby, a feasible node mostly takes 10 to 40), and the elastic problem decides that sooner. Where
-    the elastic problem finds the node feasible after all, the solve runs again from the same
-    start without the limit: the same solve, and the same result, as had it not been limited."""
-    limited = start is not None and not kw.get("elastic")
+    A solve from a start (a parent's solution, a front's previous point), or from the cold start
+    in an interval of R, is limited to WARM_ITERATIONS: one that long is nearly always proving
+    its node infeasible (from a start nearby, a feasible node mostly takes 10 to 40; a region's
+    cold root 12 to 28 along the reference fronts, while an empty one took 105 to prove so), and
+    the elastic problem decides that sooner. Where the elastic problem finds the node feasible
+    after all, the solve runs again from the same start without the limit: the same solve, and
+    the same result, as had it not been limited. A thorough cold solve (the last resort) is not
+    limited."""
+    limited = (start is not None or not thorough) and not kw.get("elastic")
     sol = record.record(problem.solve(start=start, max_iter=WARM_ITERATIONS if limited else None, **kw))
     check = None  # the elastic problem from the same start, solved once
     if limited and sol.status == ITERATION_LIMIT:
