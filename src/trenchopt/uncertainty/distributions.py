@@ -288,7 +288,7 @@ class Uncertainty:
         for m in self.marginals:
             table[m.name] = {"distribution": m.kind,
                              **{k: v for k, v in m.parameters().items() if math.isfinite(v)}}
-        pairs = self.to_dict()["correlation"]
+        pairs = self._pairs()
         if pairs:
             table["correlation"] = pairs
         return table
@@ -296,10 +296,14 @@ class Uncertainty:
     def to_dict(self) -> dict:
         inputs = [{"input": m.name, "distribution": m.kind, "unit": quantity(m.name).unit, **m.parameters(),
                    "text": m.text()} for m in self.marginals]
+        return {"inputs": inputs, "correlation": self._pairs(), "copula": self.COPULA}
+
+    def _pairs(self) -> list[dict]:
+        """The correlated pairs: inputs (in the order given) and rho, each pair once."""
         pairs = []
         if self.correlation is not None:
             for i in range(len(self)):
                 for j in range(i):
                     if self.correlation[i][j] != 0.0:
                         pairs.append({"inputs": [self.names[j], self.names[i]], "rho": self.correlation[i][j]})
-        return {"inputs": inputs, "correlation": pairs, "copula": self.COPULA}
+        return pairs
