@@ -29,6 +29,7 @@ INTEGRAL = 1e-6  # a relaxed value this close to an integer is that integer
 R_REGIONS = 4  # intervals of the drum radius (log-spaced) whose roots branch-and-bound also searches
 INFEASIBLE = "Infeasible_Problem_Detected"
 ITERATION_LIMIT = "Maximum_Iterations_Exceeded"
+EDGE = 1e-8  # a drum radius this close (relative) to an interval's edge may be held by it
 WARM_ITERATIONS = 50  # Ipopt's iteration limit for a solve from a start (see solve_node)
 
 
@@ -162,8 +163,8 @@ def enumerate_integers(problem: SizingProblem, weights: Mapping[str, float], eps
             for region in r_regions(problem):  # each basin in R, as branch-and-bound's roots
                 alt = result.record(problem.solve(box={"R": region}, **kw))
                 if alt.success and alt.f < sol.f - _tie(sol.f):
-                    sol = _off_region_edge(lambda start, **k: result.record(problem.solve(start=start, **k)), alt,
-                                           **kw)
+                    sol = _off_region_edge(lambda start, **k: result.record(problem.solve(start=start, **k)),
+                                           problem, alt, region, **kw)
         result.nodes += 1
         if not sol.success:
             if sol.status != INFEASIBLE:
@@ -176,7 +177,8 @@ def enumerate_integers(problem: SizingProblem, weights: Mapping[str, float], eps
 
 
 def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts: Sequence[NLPSolution] = (),
-                empty_regions: Collection[tuple] = ()) -> list[tuple[NLPSolution | None, dict, object]]:
+                empty_regions: Collection[tuple] = (),
+                sliver: bool = False) -> list[tuple[NLPSolution | None, dict, object]]:
     """Where the root of a search is solved from, each with its region of the drum radius (a
     box on R, or {} for the whole range) and the key its solution is kept under in
     IntegerOptimum.roots (False: not kept): the given start and a front's other anchors on the
@@ -194,9 +196,18 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     it, the random family's 120 optima equal the brute force as before, both lexicographic
     stages equal enumeration (80 members), the reference fronts' masses are unchanged (to
     1.2e-10), and every search (each stage, each point of a front) is one Ipopt solve shorter.
+
+    sliver: a later lexicographic stage, whose start is the earlier stage's optimum and carries
+    the roots within the bound that stage now has. Where that optimum lies inside an interval
+    of R whose root is carried, that root starts the interval's tree, which holds the optimum:
+    the optimum and the anchors are no roots of their own (each was one more sliver solve;
+    optimize on the reference study 27 -> 24 ms; both stages equal enumeration as before).
     """
     before = (start.roots if start is not None else None) or {}
     regions = r_regions(problem)
+    if sliver and start is not None and _in_carried_region(problem, start, before):
+        return [(before[region], {"R": region}, region) for region in regions
+                if region in before and region not in empty_regions]
     if start is None:
         starts: list[tuple[NLPSolution | None, dict, object]] = [] if regions else [(None, {}, None)]
     else:
@@ -206,6 +217,15 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     starts += [(before.get(region), {"R": region}, region) for region in regions
                if region not in empty_regions]
     return starts
+
+
+def _in_carried_region(problem: SizingProblem, sol: NLPSolution, roots: Mapping) -> bool:
+    """The drum radius of `sol` lies strictly inside an interval of R whose root `roots` carries."""
+    if "R" not in problem.var_names:
+        return False
+    j = problem.index("R")
+    R = sol.z[j] * problem.scale[j]
+    return any(region is not None and region[0] < R < region[1] for region in roots)
 
 
 def r_regions(problem: SizingProblem) -> list[tuple[float, float]]:
@@ -249,16 +269,16 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     result = IntegerOptimum(None, {})
     node = functools.partial(solve_node, problem, result, weights=weights, eps=eps, elastic=elastic, sliver=sliver)
     if not names:  # one continuous problem: the best of its basins
-        sol, held = None, False
-        for k, (other, region, key) in enumerate(root_starts(problem, start, extra_starts, empty_regions)):
+        sol, held = None, None
+        for k, (other, region, key) in enumerate(root_starts(problem, start, extra_starts, empty_regions, sliver)):
             alt = node(other, thorough=k == 0 and not region, box=region or None)
             _record_root(result, key, alt)
             if sol is None or (alt.success and (not sol.success or alt.f < sol.f - _tie(sol.f))):
-                sol, held = alt, bool(region)
+                sol, held = alt, key if region else None
         if (sol is None or not sol.success) and r_regions(problem):
-            sol, held = _last_resort(result, node, {}), False
+            sol, held = _last_resort(result, node, {}), None
         if held:  # the best is a region's: on the whole range of R from its point (as a leaf below)
-            sol = _off_region_edge(node, sol)
+            sol = _off_region_edge(node, problem, sol, held)
         result.nodes = 1
         result.solution = sol if sol.success else None
         if not sol.success and sol.status != INFEASIBLE:
@@ -273,7 +293,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     # best, and the integer optimum may lie in a basin whose relaxation is not the lowest
     basins: list[tuple[NLPSolution, dict]] = []  # (root solution, its region of R)
     failure = None
-    for k, (other, region, key) in enumerate(root_starts(problem, start, extra_starts, empty_regions)):
+    for k, (other, region, key) in enumerate(root_starts(problem, start, extra_starts, empty_regions, sliver)):
         sol = node(other, thorough=k == 0 and not region, box={**root, **region})
         _record_root(result, key, sol)
         if not sol.success:
@@ -327,7 +347,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             choice = {k: int(round(v)) for k, v in values.items()}
             exact = sol if not free else node(sol, fixed=choice, box=region)
             if region and exact.success:
-                exact = _off_region_edge(node, exact, fixed=choice)
+                exact = _off_region_edge(node, problem, exact, region["R"], fixed=choice)
             if exact.success and exact.f < best - _tie(best):
                 best, result.solution, result.integers = exact.f, exact, choice
             elif not exact.success and exact.status != INFEASIBLE:
@@ -351,10 +371,16 @@ def _last_resort(result: IntegerOptimum, node, box: dict) -> NLPSolution:
     return sol
 
 
-def _off_region_edge(solve, sol: NLPSolution, **kw) -> NLPSolution:
-    """A solution found with R held in one of its intervals, solved again on the whole range of
-    R from its point (`solve(start, **kw)`): a point held by the interval's edge, which is not a
-    bound of the study, moves on to the study's optimum; kept where that is no worse."""
+def _off_region_edge(solve, problem: SizingProblem, sol: NLPSolution, region: tuple, **kw) -> NLPSolution:
+    """A solution found with R held in its interval `region` (lo, hi), solved again on the whole
+    range of R from its point (`solve(start, **kw)`): a point held by the interval's edge, which
+    is not a bound of the study, moves on to the study's optimum; kept where that is no worse.
+    A point with R inside the interval (its bounds inactive) is already a KKT point on the whole
+    range, and is kept as it is (the re-solve was one more Ipopt iteration in a sliver)."""
+    j = problem.index("R")
+    R = sol.z[j] * problem.scale[j]
+    if region[0] * (1 + EDGE) < R < region[1] * (1 - EDGE):
+        return sol
     whole = solve(sol, **kw)
     return whole if whole.success and whole.f <= sol.f + _tie(sol.f) else sol
 
