@@ -345,7 +345,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         fractional = {k: abs(v - round(v)) for k, v in values.items() if abs(v - round(v)) > INTEGRAL}
         if not fractional:
             choice = {k: int(round(v)) for k, v in values.items()}
-            exact = sol if not free else node(sol, fixed=choice, box=region)
+            exact = sol if not free or _on_choice(problem, sol, choice) else node(sol, fixed=choice, box=region)
             if region and exact.success:
                 exact = _off_region_edge(node, problem, exact, region["R"], fixed=choice)
             if exact.success and exact.f < best - _tie(best):
@@ -360,6 +360,13 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             if child[0] <= child[1]:
                 heapq.heappush(heap, (sol.f, next(counter), {**box, k: child}, sol, None, region))
     return result
+
+
+def _on_choice(problem: SizingProblem, sol: NLPSolution, choice: Mapping[str, int]) -> bool:
+    """Every integer variable of `sol` exactly at its value in `choice` (each on a bound of its
+    box, as after branching): the relaxation's KKT point is then the choice's own, the same
+    rows and the same stationarity in the continuous variables, and its solve would return it."""
+    return all(sol.z[problem.index(k)] == v / problem.scale[problem.index(k)] for k, v in choice.items())
 
 
 def _last_resort(result: IntegerOptimum, node, box: dict) -> NLPSolution:
