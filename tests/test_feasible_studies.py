@@ -132,7 +132,7 @@ def test_the_nlp_is_finite_where_its_iterates_can_go():
 # ---------------------------------------------------------- failed solves are not infeasible
 
 class _Failing:
-    """Wraps SizingProblem.solve: solves matching `when` end as an iteration limit."""
+    """Wraps SizingProblem.solve: solves matching `when(kw, solution)` end as an iteration limit."""
 
     def __init__(self, problem, when):
         self.problem, self.when, self.real = problem, when, problem.solve
@@ -140,13 +140,13 @@ class _Failing:
 
     def __call__(self, weights, **kw):
         sol = self.real(weights, **kw)
-        if self.when(kw):
+        if self.when(kw, sol):
             self.failed += 1
             sol.success, sol.status = False, "Maximum_Iterations_Exceeded"
         return sol
 
 
-def _relaxations(kw):
+def _relaxations(kw, sol):
     return bool(kw.get("box"))
 
 
@@ -169,7 +169,11 @@ def test_an_integer_choice_no_start_solves_is_counted(monkeypatch):
     reference = brute_force(study)
     problem = SizingProblem(study, study.objective[:1])
     best = reference.integers
-    failing = _Failing(problem, lambda kw: kw.get("fixed") == best)
+    def at_best(kw, sol):  # the choice's own solve, or a relaxation that lands on it exactly
+        on = all(abs(sol.z[problem.index(k)] * problem.scale[problem.index(k)] - v) < 1e-9 for k, v in best.items())
+        return kw.get("fixed") == best or on
+
+    failing = _Failing(problem, at_best)
     monkeypatch.setattr(problem, "solve", failing)
     result = branch_and_bound(problem, {"mass": 1.0})
     assert best in result.unresolved
@@ -179,7 +183,7 @@ def test_an_integer_choice_no_start_solves_is_counted(monkeypatch):
 def test_a_failed_cold_start_is_retried_from_other_drums(monkeypatch):
     study = member(SLOT_MILLING[1], m_max=6, n_max=6)
     problem = SizingProblem(study, study.objective[:1])
-    failing = _Failing(problem, lambda kw: kw.get("start") is None)
+    failing = _Failing(problem, lambda kw, sol: kw.get("start") is None)
     monkeypatch.setattr(problem, "solve", failing)
     result = branch_and_bound(problem, {"mass": 1.0})
     assert result.retried >= 1 and result.solution is not None
