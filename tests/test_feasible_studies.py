@@ -188,3 +188,26 @@ def test_a_failed_cold_start_is_retried_from_other_drums(monkeypatch):
     result = branch_and_bound(problem, {"mass": 1.0})
     assert result.retried >= 1 and result.solution is not None
     assert result.solution.f * problem.objective_scale[0] == pytest.approx(brute_force(study).value, rel=2e-6)
+
+
+def test_a_node_inside_a_box_found_infeasible_is_not_solved_again():
+    """A search's trees overlap; a box inside one the search found infeasible is infeasible
+    (each of these boxes is, by a solve of its own), and is not solved again."""
+    from trenchopt.sizing.integer import INFEASIBLE, IntegerOptimum, _Nodes
+
+    from sizing_studies import reference
+
+    problem = SizingProblem(reference(), ("mass",))
+    inner = [{"m": (1, 2), "n": (1, 3)}, {"m": (2, 3), "n": (1, 1), "R": (0.2, 0.3)}]
+    for box in inner:  # the reference: each is infeasible on its own
+        assert problem.solve({"mass": 1.0}, box=box).status == INFEASIBLE
+    record = IntegerOptimum(None, {})
+    node = _Nodes(problem, record, weights={"mass": 1.0})
+    assert node(None, box={"m": (1, 3), "n": (1, 3)}).status == INFEASIBLE
+    solves = record.solves
+    for box in inner:
+        assert node(None, box=box).status == INFEASIBLE
+    assert node(None, fixed={"m": 3, "n": 2}).status == INFEASIBLE
+    assert record.solves == solves  # none solved again
+    assert node(None, box={"m": (1, 15), "n": (2, 20)}).success  # not inside: solved (and feasible)
+    assert record.solves > solves
