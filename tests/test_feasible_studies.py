@@ -211,3 +211,30 @@ def test_a_node_inside_a_box_found_infeasible_is_not_solved_again():
     assert record.solves == solves  # none solved again
     assert node(None, box={"m": (1, 15), "n": (2, 20)}).success  # not inside: solved (and feasible)
     assert record.solves > solves
+
+
+@pytest.mark.parametrize("seed", [3, 9])
+def test_an_interval_of_r_whose_root_fails_is_still_searched(monkeypatch, seed):
+    """The root in the interval of R that holds the optimum fails without proving anything: the
+    search still finds the brute force's optimum (the cold start on the whole range covers the
+    interval), and counts nothing as unresolved."""
+    from trenchopt.sizing.integer import r_regions
+
+    study = member(seed, m_max=6, n_max=6)
+    expected = brute_force(study)
+    problem = SizingProblem(study, study.objective[:1])
+    plain = branch_and_bound(problem, {"mass": 1.0})  # which interval holds the optimum
+    R = plain.solution.z[problem.index("R")] * problem.scale[problem.index("R")]
+    region = next(r for r in r_regions(problem) if r[0] <= R <= r[1])
+    whole = {k: (study.variables[k].lower, study.variables[k].upper) for k in ("m", "n")}
+
+    def its_root(kw, sol):
+        box = kw.get("box") or {}
+        return box.get("R") == region and all(box.get(k) == v for k, v in whole.items()) and not kw.get("elastic")
+
+    failing = _Failing(problem, its_root)
+    monkeypatch.setattr(problem, "solve", failing)
+    result = branch_and_bound(problem, {"mass": 1.0})
+    assert failing.failed >= 1 and not result.unresolved
+    assert result.solution.f * problem.objective_scale[0] == pytest.approx(expected.value, rel=2e-6)
+    assert result.integers == expected.integers

@@ -13,7 +13,6 @@ unresolved (an integer choice), and the result says how many there were.
 """
 from __future__ import annotations
 
-import functools
 import heapq
 import itertools
 import math
@@ -78,26 +77,26 @@ def integer_names(problem: SizingProblem) -> tuple[str, ...]:
 
 
 def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolution | None, thorough: bool = False,
-               **kw) -> NLPSolution:
+               limit: bool = False, **kw) -> NLPSolution:
     """A solve started from `start`.
 
     Infeasible: checked by the elastic problem from the same start (the least total relaxation
     of the rows; a regular solve, several times cheaper than a second detection of
     infeasibility): a relaxation is needed, so the node is infeasible; or none is, and the
     point it found starts the solve again. Any other failure, or any failure when `thorough`
-    (the root of a search, whose infeasibility would end it), is also retried from the cold
+    (a root on the whole range, whose infeasibility would end the search), is also retried from the cold
     start and from the problem's other starts (drums across the radius range). Returns the first
     success, else the failure that says most: infeasible only if nothing contradicts it.
 
-    A solve from a start (a parent's solution, a front's previous point), or from the cold start
-    in an interval of R, is limited to WARM_ITERATIONS: one that long is nearly always proving
-    its node infeasible (from a start nearby, a feasible node mostly takes 10 to 40; a region's
-    cold root 12 to 28 along the reference fronts, while an empty one took 105 to prove so), and
-    the elastic problem decides that sooner. Where the elastic problem finds the node feasible
-    after all, the solve runs again from the same start without the limit: the same solve, and
-    the same result, as had it not been limited. A thorough cold solve (the last resort) is not
-    limited."""
-    limited = (start is not None or not thorough) and not kw.get("elastic")
+    A solve from a start (a parent's solution, a front's previous point), or with `limit` (a
+    region's root, from the cold start too), is limited to WARM_ITERATIONS: one that long is
+    nearly always proving its node infeasible (from a start nearby, a feasible node mostly
+    takes 10 to 40; a region's cold root 12 to 28 along the reference fronts, while an empty one
+    took 105 to prove so), and the elastic problem decides that sooner. Where the elastic problem
+    finds the node feasible after all, the solve runs again from the same start without the
+    limit: the same solve, and the same result, as had it not been limited. Other cold solves
+    (enumeration's, the last resort) are not limited."""
+    limited = (start is not None or limit) and not kw.get("elastic")
     sol = record.record(problem.solve(start=start, max_iter=WARM_ITERATIONS if limited else None, **kw))
     check = None  # the elastic problem from the same start, solved once
     if limited and sol.status == ITERATION_LIMIT:
@@ -201,13 +200,13 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     the roots within the bound that stage now has. Where that optimum lies inside an interval
     of R whose root is carried, that root starts the interval's tree, which holds the optimum:
     the optimum and the anchors are no roots of their own (each was one more sliver solve;
-    optimize on the reference study 27 -> 24 ms; both stages equal enumeration as before).
+    optimize on the reference study 27 -> 24 ms; both stages equal enumeration as before). An
+    interval whose earlier root failed without proof is solved from the cold start, as always.
     """
     before = (start.roots if start is not None else None) or {}
     regions = r_regions(problem)
     if sliver and start is not None and _in_carried_region(problem, start, before):
-        return [(before[region], {"R": region}, region) for region in regions
-                if region in before and region not in empty_regions]
+        return [(before.get(region), {"R": region}, region) for region in regions if region not in empty_regions]
     if start is None:
         starts: list[tuple[NLPSolution | None, dict, object]] = [] if regions else [(None, {}, None)]
     else:
@@ -269,14 +268,17 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     result = IntegerOptimum(None, {})
     node = _Nodes(problem, result, weights=weights, eps=eps, elastic=elastic, sliver=sliver)
     if not names:  # one continuous problem: the best of its basins
-        sol, held = None, None
+        sol, held, unproven = None, None, False
         for k, (other, region, key) in enumerate(root_starts(problem, start, extra_starts, empty_regions, sliver)):
-            alt = node(other, thorough=k == 0 and not region, box=region or None)
+            alt = node(other, thorough=k == 0 and not region, box=region or None, root=True, limit=bool(region))
             _record_root(result, key, alt)
+            unproven |= bool(region) and not alt.success and alt.status != INFEASIBLE
             if sol is None or (alt.success and (not sol.success or alt.f < sol.f - _tie(sol.f))):
                 sol, held = alt, key if region else None
-        if (sol is None or not sol.success) and r_regions(problem):
-            sol, held = _last_resort(result, node, {}), None
+        if r_regions(problem) and (sol is None or not sol.success or unproven):
+            alt = _last_resort(result, node, {})
+            if sol is None or not sol.success or (alt.success and alt.f < sol.f - _tie(sol.f)):
+                sol, held = alt, None
         if held:  # the best is a region's: on the whole range of R from its point (as a leaf below)
             sol = _off_region_edge(node, problem, sol, held)
         result.nodes = 1
@@ -287,24 +289,26 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     root = {k: (problem.study.variables[k].lower, problem.study.variables[k].upper) for k in names}
     counter = itertools.count()
     best = math.inf
-    # the root from every start (the given one, the others, the cold start); each distinct
+    # the root from every start (the given one, the others, each interval of R); each distinct
     # basin it lands in is searched as a tree of its own, children starting from their parent:
     # a start carried along a front must not hold the search in a basin that is no longer the
     # best, and the integer optimum may lie in a basin whose relaxation is not the lowest
     basins: list[tuple[NLPSolution, dict]] = []  # (root solution, its region of R)
-    failure = None
+    failure, unproven = None, False
     for k, (other, region, key) in enumerate(root_starts(problem, start, extra_starts, empty_regions, sliver)):
-        sol = node(other, thorough=k == 0 and not region, box={**root, **region})
+        sol = node(other, thorough=k == 0 and not region, box={**root, **region}, root=True, limit=bool(region))
         _record_root(result, key, sol)
         if not sol.success:
+            unproven |= bool(region) and sol.status != INFEASIBLE
             failure = failure if failure is not None and sol.status == INFEASIBLE else sol
             continue
         if not any(_same_basin(problem, sol, b) for b, _ in basins):
             basins.append((sol, region))
-    if not basins and r_regions(problem):
+    if r_regions(problem) and (not basins or unproven):  # an interval of R no tree covers
         sol = _last_resort(result, node, root)
         if sol.success:
-            basins.append((sol, {}))
+            if not any(_same_basin(problem, sol, b) for b, _ in basins):
+                basins.append((sol, {}))
         elif failure is None or sol.status != INFEASIBLE:
             failure = sol  # a failure that proves nothing outweighs a finding of infeasibility
     if incumbent:  # a front's previous choice, from its own start and from the best root's basin
@@ -364,34 +368,57 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
 
 class _Nodes:
     """The node solves of one branch-and-bound search (``solve_node`` with its weights, epsilons
-    and kind), and the boxes they found infeasible: a node whose box (its integers' ranges and
-    interval of R) lies inside one of them is infeasible too, and is not solved. The search's
-    trees overlap (one per basin: the whole range of R from the start and the anchors, and each
-    interval of R), and each would otherwise prove again what another proved: 18 of the 34
-    infeasible nodes along the exact reference front lay inside a box the same search had
-    found infeasible, at 12 ms each (an Ipopt solve that fails, and the elastic check)."""
+    and kind), and the boxes its nodes found infeasible: a node whose box (its integers' ranges
+    and interval of R) lies inside one of them is infeasible too, and is not solved. The
+    search's trees overlap (one per basin: the whole range of R from the start and the anchors,
+    and each interval of R), and each would otherwise prove again what another proved: 18 of the
+    34 infeasible nodes along the exact reference front lay inside a box the same search had
+    found infeasible, at 12 ms each (an Ipopt solve that fails, and the elastic check).
+
+    A verdict is a local one (Ipopt's, and the elastic problem's from the same start), so it is
+    not kept where the search has found a feasible point inside its box, and it is dropped when
+    the search finds one later; roots are always solved and their verdicts never kept (a root's
+    box holds every other)."""
 
     def __init__(self, problem: SizingProblem, record: IntegerOptimum, **kw):
         self.problem, self.record, self.kw = problem, record, kw
         self.infeasible: list[tuple[dict, NLPSolution]] = []
+        self.feasible: list[NLPSolution] = []
 
-    def __call__(self, start: NLPSolution | None, thorough: bool = False, fixed=None, box=None) -> NLPSolution:
+    def __call__(self, start: NLPSolution | None, thorough: bool = False, fixed=None, box=None, root: bool = False,
+                 limit: bool = False) -> NLPSolution:
         where = {**{k: (v, v) for k, v in (fixed or {}).items()}, **(box or {})}
-        for known, verdict in self.infeasible:
-            if self._inside(where, known):
-                return verdict
-        sol = solve_node(self.problem, self.record, start, thorough, fixed=fixed, box=box, **self.kw)
-        if sol.status == INFEASIBLE and not sol.success:
+        if not root:
+            for known, verdict in self.infeasible:
+                if self._inside(where, known):
+                    return verdict
+        sol = solve_node(self.problem, self.record, start, thorough, limit, fixed=fixed, box=box, **self.kw)
+        if sol.success:
+            self.feasible.append(sol)
+            self.infeasible = [(b, v) for b, v in self.infeasible if not self._holds(b, sol)]
+        elif sol.status == INFEASIBLE and not root and not any(self._holds(where, f) for f in self.feasible):
             self.infeasible.append((where, sol))
         return sol
+
+    def _range(self, box: Mapping[str, tuple], name: str) -> tuple:
+        var = self.problem.study.variables[name]
+        return box.get(name, (var.lower, var.upper))
 
     def _inside(self, a: Mapping[str, tuple], b: Mapping[str, tuple]) -> bool:
         """Box `a` lies inside box `b` (a variable either leaves out spans its whole range)."""
         for name in a.keys() | b.keys():
-            var = self.problem.study.variables[name]
-            lo_a, hi_a = a.get(name, (var.lower, var.upper))
-            lo_b, hi_b = b.get(name, (var.lower, var.upper))
+            (lo_a, hi_a), (lo_b, hi_b) = self._range(a, name), self._range(b, name)
             if lo_a < lo_b or hi_a > hi_b:
+                return False
+        return True
+
+    def _holds(self, box: Mapping[str, tuple], sol: NLPSolution) -> bool:
+        """`sol` lies in `box`."""
+        problem = self.problem
+        for name in box:
+            lo, hi = box[name]
+            j = problem.index(name)
+            if not lo <= sol.z[j] * problem.scale[j] <= hi:
                 return False
         return True
 
@@ -405,9 +432,10 @@ def _on_choice(problem: SizingProblem, sol: NLPSolution, choice: Mapping[str, in
 
 def _last_resort(result: IntegerOptimum, node, box: dict) -> NLPSolution:
     """The root on the whole range of R from the cold start, thorough (a failure retried from
-    the problem's other starts): where R has regions, no start of ``root_starts`` succeeded,
-    and its verdict ends the search if it fails too."""
-    sol = node(None, thorough=True, box=box or None)
+    the problem's other starts), where R has regions and no start of ``root_starts``
+    succeeded, or an interval's root failed without proving it empty (its tree covers that
+    interval); if no root succeeds, its verdict ends the search."""
+    sol = node(None, thorough=True, box=box or None, root=True)
     _record_root(result, None, sol)
     return sol
 
