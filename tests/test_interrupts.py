@@ -237,3 +237,23 @@ def test_an_interrupt_that_casadi_wraps_in_a_runtime_error_is_an_interrupt():
                             "function.cpp:514:\nKeyboardInterrupt"), {})
     with pytest.raises(RuntimeError, match="something else"):
         call_solver(Wrapped("something else"), {})
+
+
+def test_an_interrupted_run_ends_in_one_line_though_a_pool_left_a_semaphore(tmp_path):
+    """A pool's resource tracker warns at its end of each semaphore still registered, in a
+    process of its own that writes to the run's stderr. An interrupted run (os._exit, its
+    workers killed mid-case) can leave one: the user still sees one line."""
+    code = (
+        "import multiprocessing, multiprocessing.util\n"
+        "import trenchopt.cli as cli\n"
+        "def main():\n"
+        "    cli._left = multiprocessing.get_context('forkserver').Lock()  # registered with the tracker\n"
+        "    multiprocessing.util._finalizer_registry.clear()  # ... and never unregistered: a leak\n"
+        "    print('trenchopt: interrupted', file=__import__('sys').stderr)\n"
+        "    return cli.INTERRUPTED\n"
+        "cli.main = main\n"
+        "cli.entry()\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    time.sleep(0.5)  # the tracker reports after the run has ended (on its stderr, which is the pipe's)
+    assert proc.returncode == 130
+    assert proc.stderr.strip().splitlines() == ["trenchopt: interrupted"]
