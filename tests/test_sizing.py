@@ -270,11 +270,40 @@ def test_a_warm_node_solve_stopped_at_its_limit_gives_the_unlimited_verdict(monk
             assert limited_record.iterations < full_record.iterations
 
 
-def test_every_solve_is_counted_with_its_status(ref_result):
+def test_every_solve_is_counted_with_its_status(monkeypatch):
     """The solver statistics count each solve once with its status, the lexicographic polish and
     the first objective's re-solve included, and an infeasible study's diagnosis (a reviewer
-    adds the statuses up to the solves)."""
-    infeasible = optimize(reference().with_limits(vdot_required=0.05))
-    assert infeasible.status == "infeasible"
-    for solver in (ref_result.solver, infeasible.solver):
-        assert sum(solver["statuses"].values()) == solver["solves"] > 0
+    adds the statuses up to the solves): against the calls of SizingProblem.solve themselves."""
+    from trenchopt.sizing.problem import SizingProblem
+
+    calls = []
+    real = SizingProblem.solve
+    monkeypatch.setattr(SizingProblem, "solve", lambda self, *a, **kw: calls.append(1) or real(self, *a, **kw))
+    for study in (reference(), reference().with_limits(vdot_required=0.05)):
+        calls.clear()
+        result = optimize(study)
+        assert result.status == ("optimal" if study.limits["vdot_required"] != 0.05 else "infeasible")
+        assert result.solver["solves"] == len(calls) > 0
+        assert sum(result.solver["statuses"].values()) == len(calls)
+
+
+def test_a_diagnosis_that_runs_its_own_elastic_search_counts_it(monkeypatch):
+    """diagnose without the search's elastic result runs the elastic search itself: its solves,
+    statuses and nodes are added, against the calls of SizingProblem.solve."""
+    from trenchopt.sizing.integer import branch_and_bound
+    from trenchopt.sizing.relax import diagnose
+
+    study = reference().with_limits(vdot_required=0.05)
+    problem = SizingProblem(study)
+    failed = branch_and_bound(problem, {"mass": 1.0})
+    assert failed.infeasible
+    before = {"method": "branch_and_bound", "nodes": 0, "statuses": {}}
+    failed.add_to(before)
+    calls = []
+    real = SizingProblem.solve
+    monkeypatch.setattr(SizingProblem, "solve", lambda self, *a, **kw: calls.append(1) or real(self, *a, **kw))
+    result = diagnose(problem, study, "branch_and_bound", before, failed)
+    assert result.status == "infeasible"
+    assert result.solver["solves"] == failed.solves + len(calls)
+    assert sum(result.solver["statuses"].values()) == result.solver["solves"]
+    assert result.solver["nodes"] > 0 and before["solves"] == failed.solves  # the caller's dict untouched

@@ -853,14 +853,14 @@ def entry() -> None:
     # warns at its end of each semaphore still registered then, and removes it. An interrupted
     # run ends with os._exit while its workers are killed mid-case, and such a warning came
     # after "interrupted" in two full test runs (the batch's Ctrl-C on a pool): four lines that
-    # are not the user's business. The tracker takes this process's warning options when it starts (with the
-    # first pool), so it is told here to keep them to itself; it still removes what is left.
+    # are not the user's business. The tracker takes this process's warning options when it
+    # starts (with the first pool), so it is told here to keep them to itself; it still
+    # removes what is left.
     sys.warnoptions.append("ignore::UserWarning:multiprocessing.resource_tracker")
     code = main()
     if code == INTERRUPTED:
         _end_interrupted()
     sys.exit(code)
-
 
 
 def _end_interrupted() -> None:

@@ -205,17 +205,16 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     """
     before = (start.roots if start is not None else None) or {}
     regions = r_regions(problem)
+    in_regions = [(before.get(region), {"R": region}, region) for region in regions if region not in empty_regions]
     if sliver and start is not None and _in_carried_region(problem, start, before):
-        return [(before.get(region), {"R": region}, region) for region in regions if region not in empty_regions]
+        return in_regions
     if start is None:
         starts: list[tuple[NLPSolution | None, dict, object]] = [] if regions else [(None, {}, None)]
     else:
         starts = [(start, {}, False), *((s, {}, False) for s in extra_starts)]
         if not regions:
             starts.append((before.get(None), {}, None))
-    starts += [(before.get(region), {"R": region}, region) for region in regions
-               if region not in empty_regions]
-    return starts
+    return starts + in_regions
 
 
 def _in_carried_region(problem: SizingProblem, sol: NLPSolution, roots: Mapping) -> bool:

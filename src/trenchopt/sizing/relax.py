@@ -72,9 +72,8 @@ def diagnose(problem: SizingProblem, study, method: str, solver: dict, failed: I
     search = branch_and_bound if method == "branch_and_bound" else enumerate_integers
     if elastic is None:
         elastic = elastic_search(problem, method)
-        solver = {**solver, "solves": solver["solves"] + elastic.solves, "nodes": solver["nodes"] + elastic.nodes,
-                  "iterations": solver["iterations"] + elastic.iterations,
-                  "ipopt_time": solver["ipopt_time"] + elastic.wall_time}
+        solver = {**solver, "nodes": solver["nodes"] + elastic.nodes, "statuses": dict(solver.get("statuses", {}))}
+        elastic.add_to(solver)
     solver = {**solver, "elastic_statuses": dict(elastic.statuses)}
     base = dict(study=study.name, study_hash=study.hash, law=study.law, objective=study.objective,
                 success=False, objective_values={}, constraints=(), solver=solver)
