@@ -343,6 +343,10 @@ def test_a_point_of_another_study_in_a_checkpoint_is_an_error(tmp_path, referenc
         _checkpoint(path, reference_study, resume=True)
 
 
+_NLP = {"z": [0.1], "lam_g": [0.0], "lam_x": [0.0], "f": 1.0, "status": "Solve_Succeeded", "success": True,
+        "iterations": 3}  # a whole NLP solution, as a checkpoint records it (a root of it damaged below)
+
+
 @pytest.mark.parametrize("damage, words", [
     (lambda e: e["result"].pop("design"), "line 2: result design: missing"),
     (lambda e: e["result"].update(law="magic"), "line 2: result law: 'magic' is unknown"),
@@ -351,6 +355,10 @@ def test_a_point_of_another_study_in_a_checkpoint_is_an_error(tmp_path, referenc
     (lambda e: e.pop("result"), "line 2: not a point of a front"),
     (lambda e: e.update(nlp={"z": ["x"], "lam_g": [], "lam_x": [], "f": 1.0, "status": "Solve_Succeeded",
                              "success": True, "iterations": 3}), "line 2: its NLP solution (nlp) is not numbers"),
+    (lambda e: e.update(nlp={**_NLP, "roots": [{"anchor": True, **_NLP}]}), "line 2: its NLP solution (nlp) is not"),
+    (lambda e: e.update(nlp={**_NLP, "roots": [{"anchor": 0, "R": [0.2, 0.3], **_NLP}]}),
+     "line 2: its NLP solution (nlp) is not"),
+    (lambda e: e.update(nlp={**_NLP, "roots": [{"R": [0.2], **_NLP}]}), "line 2: its NLP solution (nlp) is not"),
 ])
 def test_a_checkpoint_line_with_a_broken_result_is_one_line_naming_it(tmp_path, reference_study, checked, damage,
                                                                       words):

@@ -48,6 +48,33 @@ def test_front_point_equals_brute_force_at_its_epsilon(production_front, k):
     assert objective_value(front.results[i], "mass") == pytest.approx(objective_value(brute, "mass"), rel=2e-6)
 
 
+def test_a_front_point_is_no_heavier_than_brute_force_over_the_drum_radius():
+    """The production front with m and n fixed (15 x 6, the benchmark's), at its 23rd of 50 points: its
+    drum radius is where two basins meet (R 0.216 m; a local optimum at 0.239 m, the edge of an
+    interval of R, weighs 27,641 kg against 27,521). The reference is independent of the search's
+    starts: the least mass over a grid of drum radii, each R fixed and solved by enumeration's
+    multi-start, then refined by a bounded scalar search around the best; the front's point is
+    feasible, so it can only be as light or lighter."""
+    from scipy.optimize import minimize_scalar
+
+    study = reference().with_limits(vdot_required=0.01245).fix("m", 15).fix("n", 6)
+    front = compute_front(study, ("mass", "-vdot"), 50, progress=False, refine=0)
+    i = 24  # the sweep's 23rd point (two anchors first)
+    eps = front.eps[i]
+
+    def least_mass(R: float) -> float:
+        r, _ = solve_lexicographic(study.fix("R", float(R)), ("mass", "-vdot"), method="enumerate", eps=eps)
+        return objective_value(r, "mass") if r.success else np.inf
+
+    grid = np.geomspace(study.variables["R"].lower, study.variables["R"].upper, 41)
+    values = [least_mass(R) for R in grid]
+    k = int(np.argmin(values))
+    best = minimize_scalar(least_mass, bounds=(grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]),
+                           method="bounded", options={"xatol": 1e-7})
+    assert best.fun == pytest.approx(27521.04, rel=1e-5)  # the reference finds the lighter basin
+    assert objective_value(front.results[i], "mass") <= best.fun * (1 + 1e-7)
+
+
 def test_hypervolume_is_stated_with_its_reference_and_normalisation(production_front):
     _, front = production_front
     s = front.summary()

@@ -73,3 +73,33 @@ def test_an_order_that_is_not_a_permutation_is_refused():
                       order=[0, 1, 1, 2])
 
 
+
+
+def test_a_resumed_point_starts_its_anchors_roots_where_they_ended(tmp_path, monkeypatch):
+    """Each point's roots from the other anchors (carried along the front, as the intervals' of
+    R) are recorded with it: the point after a cut starts every root from the same numbers, to
+    the last digit, as in the uninterrupted run (not from the anchor itself)."""
+    from trenchopt.sizing import integer
+
+    objectives = ("mass", "-vdot")
+    study = reference_front(objectives)
+    path = tmp_path / "front.jsonl"
+    starts, root_starts = [], integer.root_starts
+
+    def spy(problem, start, extra_starts=(), empty_regions=(), sliver=False):
+        out = root_starts(problem, start, extra_starts, empty_regions, sliver)
+        if start is not None and not sliver:  # each search's first stage
+            starts.append([(key, None if s is None else s.z.tolist()) for s, _, key in out])
+        return out
+
+    monkeypatch.setattr(integer, "root_starts", spy)
+    compute_front(study, objectives, 8, checkpoint=path, progress=False, refine=0)
+    lines = path.read_text().splitlines()
+    cut = 5  # the header, both anchors, two sweep points
+    uninterrupted = starts[3:]  # the second anchor's search and the two points' come first
+    assert any(isinstance(key, integer.AnchorRoot) for key, _ in uninterrupted[0])
+    path.write_text("\n".join(lines[:cut]) + "\n")
+    starts.clear()
+    resumed = compute_front(study, objectives, 8, checkpoint=path, resume=True, progress=False, refine=0)
+    assert resumed.resumed == cut - 1
+    assert starts == uninterrupted

@@ -27,6 +27,7 @@ REFINE_RESOLUTION = 0.05  # a wider gap between neighbouring front points (norma
 JUMP = 1e-3  # a gap narrower than this (of the bounded objective's span) that stays wide is a jump
 NON_DOMINANCE_RTOL = 1e-7  # objectives closer than this (relative) are equal: the solver's tolerance
 DEGENERATE_SPAN = 0.02  # an objective that changes less than this (relative) along the front: no knee
+from .sizing.integer import AnchorRoot
 from .sizing.problem import NLPSolution, built
 from .sizing.result import SizingResult
 from .sizing.solve import solve_lexicographic
@@ -508,13 +509,15 @@ class _Checkpoint:
 
 def _solution_data(sol: NLPSolution | None) -> dict | None:
     """The NLP solution a later point starts from, exactly (JSON keeps every float's digits),
-    with the roots of its search in each region of R (where the next point starts them)."""
+    with the roots of its search in each region of R and from each other anchor (where the
+    next point starts them)."""
     if sol is None:
         return None
     data = {"z": sol.z.tolist(), "lam_g": sol.lam_g.tolist(), "lam_x": sol.lam_x.tolist(), "f": sol.f,
             "status": sol.status, "success": sol.success, "iterations": sol.iterations}
     if sol.roots:
-        data["roots"] = [{"R": list(region), **_solution_data(root)} for region, root in sol.roots.items()]
+        data["roots"] = [{**({"anchor": key.k} if isinstance(key, AnchorRoot) else {"R": list(key)}),
+                          **_solution_data(root)} for key, root in sol.roots.items()]
     return data
 
 
@@ -522,7 +525,8 @@ def _solution_from(data: dict) -> NLPSolution:
     def array(values):
         return np.array([math.nan if v is None else v for v in values], dtype=float)
 
-    roots = {tuple(r["R"]): _solution_from(r) for r in data.get("roots", ())} or None
+    roots = {(AnchorRoot(r["anchor"]) if "anchor" in r else tuple(r["R"])): _solution_from(r)
+             for r in data.get("roots", ())} or None
     return NLPSolution(z=array(data["z"]), lam_g=array(data["lam_g"]), lam_x=array(data["lam_x"]),
                        f=math.nan if data["f"] is None else float(data["f"]), status=data["status"],
                        success=data["success"], iterations=data["iterations"], wall_time=0.0, roots=roots)
@@ -542,6 +546,16 @@ def _whole_solution(nlp) -> bool:
                                           for k in ("z", "lam_g", "lam_x"))
             and number(nlp.get("f")) and isinstance(nlp.get("status"), str) and isinstance(nlp.get("success"), bool)
             and isinstance(nlp.get("iterations"), int)
-            and isinstance(roots, list) and all(isinstance(r, dict) and isinstance(r.get("R"), list) and len(r["R"]) == 2
-                                                and all(map(number, r["R"])) and "roots" not in r
+            and isinstance(roots, list) and all(isinstance(r, dict) and _root_key(r) and "roots" not in r
                                                 and _whole_solution(r) for r in roots))
+
+
+def _root_key(root: dict) -> bool:
+    """A recorded root says where it is kept: its interval of R (two numbers), or the index of
+    its anchor (an integer), not both."""
+    if "anchor" in root:
+        k = root["anchor"]
+        return "R" not in root and isinstance(k, int) and not isinstance(k, bool) and k >= 0
+    R = root.get("R")
+    return isinstance(R, list) and len(R) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                      for v in R)

@@ -47,7 +47,8 @@ class IntegerOptimum:
     retried: int = 0  # nodes that needed another start after a failed solve
     unresolved: list[dict] = field(default_factory=list)  # integer choices no start could solve
     elastic: IntegerOptimum | None = None  # the elastic search that checked a failed search (if one did)
-    roots: dict = field(default_factory=dict)  # region of R (lo, hi), or None (the cold start) -> its root's solution
+    roots: dict = field(default_factory=dict)  # region of R (lo, hi), None (the cold start) or an
+    # AnchorRoot -> its root's solution
     empty_regions: set = field(default_factory=set)  # regions of R whose root is infeasible (branch-and-bound)
 
     def record(self, sol: NLPSolution) -> NLPSolution:
@@ -202,6 +203,12 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     the optimum and the anchors are no roots of their own (each was one more sliver solve;
     optimize on the reference study 27 -> 24 ms; both stages equal enumeration as before). An
     interval whose earlier root failed without proof is solved from the cold start, as always.
+
+    A front's other anchors start the whole range from where their root ended at the previous
+    point (key AnchorRoot(k), carried as the regions' are), else from the anchor itself: from
+    the far end of the front each was 17 Ipopt iterations at every point of the reference
+    fronts, from the point before mostly one Newton solve (the front with m and n fixed 0.87 ->
+    0.52 s, the exact one 1.39 -> 1.18 s; both fronts' masses unchanged, to 1e-15).
     """
     before = (start.roots if start is not None else None) or {}
     regions = r_regions(problem)
@@ -211,7 +218,8 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     if start is None:
         starts: list[tuple[NLPSolution | None, dict, object]] = [] if regions else [(None, {}, None)]
     else:
-        starts = [(start, {}, False), *((s, {}, False) for s in extra_starts)]
+        starts = [(start, {}, False),
+                  *((before.get(AnchorRoot(k), s), {}, AnchorRoot(k)) for k, s in enumerate(extra_starts))]
         if not regions:
             starts.append((before.get(None), {}, None))
     return starts + in_regions
@@ -223,7 +231,15 @@ def _in_carried_region(problem: SizingProblem, sol: NLPSolution, roots: Mapping)
         return False
     j = problem.index("R")
     R = sol.z[j] * problem.scale[j]
-    return any(region is not None and region[0] < R < region[1] for region in roots)
+    return any(isinstance(region, tuple) and region[0] < R < region[1] for region in roots)
+
+
+@dataclass(frozen=True)
+class AnchorRoot:
+    """The key in IntegerOptimum.roots of the root started from a front's anchor k (its index
+    among the extra starts)."""
+
+    k: int
 
 
 def r_regions(problem: SizingProblem) -> list[tuple[float, float]]:
@@ -385,13 +401,14 @@ class _Nodes:
         self.feasible: list[NLPSolution] = []
 
     def __call__(self, start: NLPSolution | None, thorough: bool = False, fixed=None, box=None, root: bool = False,
-                 limit: bool = False) -> NLPSolution:
+                 limit: bool = False, newton_first: bool = True) -> NLPSolution:
         where = {**{k: (v, v) for k, v in (fixed or {}).items()}, **(box or {})}
         if not root:
             for known, verdict in self.infeasible:
                 if self._inside(where, known):
                     return verdict
-        sol = solve_node(self.problem, self.record, start, thorough, limit, fixed=fixed, box=box, **self.kw)
+        sol = solve_node(self.problem, self.record, start, thorough, limit, fixed=fixed, box=box,
+                         newton_first=newton_first, **self.kw)
         if sol.success:
             self.feasible.append(sol)
             self.infeasible = [(b, v) for b, v in self.infeasible if not self._holds(b, sol)]
@@ -450,6 +467,10 @@ def _off_region_edge(solve, problem: SizingProblem, sol: NLPSolution, region: tu
     if region[0] * (1 + EDGE) < R < region[1] * (1 - EDGE):
         return sol
     whole = solve(sol, **kw)
+    if whole.method == "newton" and not whole.f <= sol.f + _tie(sol.f):
+        # Newton's step from the edge left for another basin, a worse one (R 0.239 -> 0.171 m
+        # on the front with m and n fixed): Ipopt descends from the edge instead (-> 0.216 m)
+        whole = solve(sol, newton_first=False, **kw)
     return whole if whole.success and whole.f <= sol.f + _tie(sol.f) else sol
 
 
@@ -464,15 +485,15 @@ def _exceeds_earlier(problem, result, earlier, start, elastic, **box) -> bool:
 
 
 def _record_root(result: IntegerOptimum, key, sol: NLPSolution) -> None:
-    """Keep a root under its key (a region of R, or None for the cold start on the whole range;
-    False: not kept): its solution, where the next stage of a lexicographic search starts it
-    (and the next point of a front each region), or that its region is empty (its relaxation
-    infeasible: so is any later, tighter stage's)."""
+    """Keep a root under its key (a region of R, None for the cold start on the whole range, an
+    AnchorRoot; False: not kept): its solution, where the next stage of a lexicographic search
+    starts it (and the next point of a front each region and anchor), or that its region is
+    empty (its relaxation infeasible: so is any later, tighter stage's)."""
     if key is False:
         return
     if sol.success:
         result.roots[key] = sol
-    elif sol.status == INFEASIBLE and key is not None:
+    elif sol.status == INFEASIBLE and isinstance(key, tuple):
         result.empty_regions.add(key)
 
 

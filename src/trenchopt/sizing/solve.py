@@ -82,7 +82,7 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
         # this objective, holds no point of the later stages (as a subtree whose bound exceeds
         # the incumbent holds no better point)
         empty |= stage.empty_regions | {r for r, root in stage.roots.items()
-                                        if r is not None and root.f * scale > bounds[name]}
+                                        if isinstance(r, tuple) and root.f * scale > bounds[name]}
         # the next stage starts each root where this one's ended, if that is within the bound
         # now set (a region's root at the optimum, say: the next stage starts in the thin set
         # of this one's optima instead of from cold)
@@ -125,7 +125,8 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
     result = _result(problem, study, objective, final, primary, solver, notes)
     result.solver["wall_time"] = time.perf_counter() - t0
     regions = {r: root for r, root in stages[0].roots.items() if r is not None}
-    if regions:  # where the next search along a front starts its regions of R (the cold start stays cold)
+    if regions:  # where the next search along a front starts its regions of R and its anchors
+        # (the cold start stays cold)
         final = dataclasses.replace(final, roots=regions)
     return result, final
 
