@@ -149,8 +149,9 @@ def _solving(checkpoint, points: int, before: int | None = None):
 
 def _moments(rng, count: int, points: int):
     """`count` moments of a sweep of `points` points (anchors included): after a random number of
-    recorded points, a random fraction of a second later."""
-    return [(rng.randrange(points), rng.uniform(0.0, 0.25)) for _ in range(count)]
+    recorded points, at least six before its end (the grid's ends are recorded right after the
+    anchors), and up to 50 ms later (a point takes 5 to 100 ms): the sweep is still solving."""
+    return [(rng.randrange(points - 6), rng.uniform(0.0, 0.05)) for _ in range(count)]
 
 
 @pytest.fixture(scope="module")

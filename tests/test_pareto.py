@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from trenchopt.pareto import compute_front, objective_value
+from trenchopt.sizing.problem import built
 from trenchopt.sizing.solve import solve_lexicographic
 
 from sizing_studies import REFERENCE, reference, reference_front
@@ -73,6 +74,28 @@ def test_a_front_point_is_no_heavier_than_brute_force_over_the_drum_radius():
                            method="bounded", options={"xatol": 1e-7})
     assert best.fun == pytest.approx(27521.04, rel=1e-5)  # the reference finds the lighter basin
     assert objective_value(front.results[i], "mass") <= best.fun * (1 + 1e-7)
+
+
+def test_the_grid_ends_are_the_anchors_restated_and_equal_their_sub_problems_searched(production_front):
+    """The grid's ends bound the production by each anchor's own value: their optimum is the
+    anchor's, restated with one solve (its multipliers those of mass, this front's first
+    objective); the sub-problem searched from nothing agrees: mass, production and each row's
+    multiplier."""
+    study, front = production_front
+    for i, anchor in ((2, 0), (len(front.results) - 1, 1)):
+        point = front.results[i]
+        assert point.solver["solves"] == 1 and "the optimum of anchor" in point.notes[0]
+        assert point.design == front.results[anchor].design
+        searched, _ = solve_lexicographic(study, ("mass", "-vdot"), eps=front.eps[i], polish=("T_act",),
+                                          problem=built(study, ("mass", "-vdot", "T_act")))
+        for k in ("mass", "-vdot"):
+            assert objective_value(point, k) == pytest.approx(objective_value(searched, k), rel=1e-7)
+        assert point.objective == searched.objective == ("mass", "-vdot")
+        mine = {c.name: c.multiplier for c in point.constraints}
+        theirs = {c.name: c.multiplier for c in searched.constraints}
+        assert mine.keys() == theirs.keys()
+        for name in mine:
+            assert mine[name] == pytest.approx(theirs[name], rel=1e-4, abs=1e-6 * max(theirs.values())), name
 
 
 def test_hypervolume_is_stated_with_its_reference_and_normalisation(production_front):

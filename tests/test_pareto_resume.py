@@ -95,11 +95,11 @@ def test_a_resumed_point_starts_its_anchors_roots_where_they_ended(tmp_path, mon
     monkeypatch.setattr(integer, "root_starts", spy)
     compute_front(study, objectives, 8, checkpoint=path, progress=False, refine=0)
     lines = path.read_text().splitlines()
-    cut = 5  # the header, both anchors, two sweep points
-    uninterrupted = starts[3:]  # the second anchor's search and the two points' come first
-    assert any(isinstance(key, integer.AnchorRoot) for key, _ in uninterrupted[0])
+    uninterrupted = list(starts)
+    cut = 7  # the header, both anchors, the grid's two ends (restated), two sweep points
     path.write_text("\n".join(lines[:cut]) + "\n")
     starts.clear()
     resumed = compute_front(study, objectives, 8, checkpoint=path, resume=True, progress=False, refine=0)
-    assert resumed.resumed == cut - 1
-    assert starts == uninterrupted
+    assert resumed.resumed == cut - 1 and len(starts) == 4  # the other four sweep points searched again
+    assert any(isinstance(key, integer.AnchorRoot) for key, _ in starts[0])
+    assert starts == uninterrupted[-len(starts):]

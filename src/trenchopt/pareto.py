@@ -30,7 +30,7 @@ DEGENERATE_SPAN = 0.02  # an objective that changes less than this (relative) al
 from .sizing.integer import AnchorRoot
 from .sizing.problem import NLPSolution, built
 from .sizing.result import SizingResult
-from .sizing.solve import solve_lexicographic
+from .sizing.solve import restated, solve_lexicographic
 from .storage.checkpoint import Checkpoint, EntryError
 from .study import Study
 
@@ -281,15 +281,17 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     def walk(e: dict) -> float:  # how far along the walk an epsilon lies
         return abs(first - e[objectives[1]])
 
+    def place(j: int) -> float:  # where a solved point (an anchor too) lies on the walk
+        return walk(epss[j]) if j in epss else abs(first - objective_value(results[j], objectives[1]))
+
     def seed(i: int):
-        """Where point i starts: the nearest point solved before it on the walk (its NLP
-        solution, multipliers too, and its integers as the first incumbent), else anchor 0."""
-        before = [(walk(epss[j]), j) for j in results if j >= n_anchor and results[j].success
-                  and walk(epss[j]) < walk(epss[i])]
-        if not before:
-            return None, solutions.get(0)
-        near = max(before)[1]
-        return _integers(study, results[near]), solutions.get(near, solutions.get(0))
+        """Where point i starts: the solved point nearest to it on the walk, on either side, an
+        anchor too (its NLP solution, multipliers too, and its integers as the first incumbent)."""
+        solved = [(abs(place(j) - walk(epss[i])), j) for j in results if results[j].success and j in solutions]
+        if not solved:
+            return None, None
+        near = min(solved)[1]
+        return (_integers(study, results[near]) if near >= n_anchor else None), solutions[near]
 
     # the sweep starts at the first objective's anchor and walks towards the others, in chains of
     # SEGMENT points: a chain's first point starts from the nearest point solved before the chain
@@ -303,6 +305,17 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     shared = (study, objectives, ties, method, tuple(solutions[k] for k in range(1, n_anchor) if k in solutions))
     bar = _progress(len(grid), progress, " vs ".join(objectives))
     done = {i: record.get(i) for i in epss if record.get(i)[0] is not None}
+    # a grid point that bounds every other objective by an anchor's own value (the grid's ends
+    # on a front of two objectives) has that anchor's optimum: restated, not searched again
+    # (the far end was the dearest point of both reference fronts: 100 ms of branch-and-bound)
+    for i, e in epss.items():
+        k = _anchor_at(e, [results[k] for k in range(n_anchor)])
+        if i not in done and k is not None and k in solutions:
+            point = restated(study, objectives, solutions[k], _integers(study, results[k]) or {}, problem=problem,
+                             eps=e, method=method, of=f"anchor {k} ({objectives[k]})")
+            if point is not None:
+                record.put(i, "sweep", e, *point)
+                done[i] = point
     _run_chains(shared, [[(i, kinds[i], epss[i], done.get(i)) for i in chain] for chain in chains], seed,
                 order is not None, record, results, solutions, bar, workers, scheduler, on_point)
     bar.close()
@@ -341,6 +354,14 @@ def check_anchors(anchors: Sequence, objectives: Sequence[str], of: str = "the s
         where = "" if of == "the study" else f" of {of.removeprefix('the ')}"
         raise error(f"front {list(objectives)}{where}: the anchor optimum of {objectives[failed[0]]} is "
                     f"{r.status} ({why}); {of} has no front")
+
+
+def _anchor_at(eps: dict, anchors: Sequence[SizingResult]) -> int | None:
+    """The anchor whose objective values are exactly the epsilons `eps`, if one is."""
+    for k, anchor in enumerate(anchors):
+        if anchor.success and all(objective_value(anchor, name) == v for name, v in eps.items()):
+            return k
+    return None
 
 
 def _integers(study: Study, result: SizingResult) -> dict | None:

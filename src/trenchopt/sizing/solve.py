@@ -131,6 +131,25 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
     return result, final
 
 
+def restated(study: Study, objective: Sequence[str], optimum: NLPSolution, integers: Mapping[str, int], *,
+             problem: SizingProblem, eps: Mapping[str, float], method: str = "branch_and_bound",
+             of: str = "an anchor"):
+    """A known lexicographic optimum (`optimum`, at `integers`) as the result of the
+    sub-problem `objective` with epsilons `eps` under which it is that sub-problem's optimum
+    too (a front's anchor, at the grid point that bounds each objective by the anchor's own
+    value): the same design, with the multipliers and sensitivities of this sub-problem's first
+    objective (one solve at its integers). (result, optimum), or None where that solve fails."""
+    t0 = time.perf_counter()
+    solver = _solver_stats(problem, method, ())
+    primary = _counted(solver, problem.solve({objective[0]: 1.0}, fixed=dict(integers), eps=eps, start=optimum))
+    if not primary.success:
+        return None
+    result = _result(problem, study, objective, optimum, primary, solver,
+                     [f"the optimum of {of}: this point's epsilons are its objective values"])
+    result.solver["wall_time"] = time.perf_counter() - t0
+    return result, optimum
+
+
 def _bound_tight(problem: SizingProblem, sol: NLPSolution, name: str, eps) -> bool:
     """True when objective `name` sits on its epsilon bound with a positive multiplier at `sol`:
     it cannot improve without worsening an earlier objective (the point is Pareto optimal in it)."""
