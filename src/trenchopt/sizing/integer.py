@@ -498,9 +498,13 @@ def _record_root(result: IntegerOptimum, key, sol: NLPSolution) -> None:
 
 
 def _same_basin(problem: SizingProblem, a: NLPSolution, b: NLPSolution) -> bool:
-    """Two solutions of one relaxation are the same local optimum: the same value and point."""
-    n = problem.n_vars
-    return abs(a.f - b.f) <= _tie(a.f) and bool(np.allclose(a.z[:n], b.z[:n], rtol=1e-5, atol=1e-7))
+    """Two root solutions of one relaxation start the same tree: the same value, the same drum
+    radius and the same relaxed integers (what a tree branches on and is bounded by). They may
+    differ where the objective is flat (T_act above what the drive needs, X1): along the exact
+    reference front 17 pairs of roots differed only there, and their trees were searched twice
+    (127 -> 93 nodes; the front unchanged, its T_act to 3e-11)."""
+    columns = [problem.index(k) for k in ("R", *integer_names(problem)) if k in problem.var_names]
+    return abs(a.f - b.f) <= _tie(a.f) and bool(np.allclose(a.z[columns], b.z[columns], rtol=1e-5, atol=1e-7))
 
 
 def _tie(best: float) -> float:
