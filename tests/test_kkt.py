@@ -74,3 +74,60 @@ def test_an_interrupt_while_the_kernels_load_comes_right_after_the_load(monkeypa
         assert loaded == [True, None] and kernels._loaded
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+# ------------------------------------------------------------------ a start that is already optimal
+
+def test_first_order_multipliers_of_hand_made_points():
+    """min x + y over x >= 0, y >= 0 and x + y >= 1 (g = -(x + y) <= -1), by hand: at (1, 0),
+    (0.5, 0.5) and (0, 1) the gradient (1, 1) is the row's gradient (-1, -1) times -1 (lam_g = 1,
+    the row on its upper bound); at (1, 0) and (0, 1) a variable's bound is active too, and the
+    multipliers need not be unique there: any valid set will do. At (1, 1) nothing is active:
+    not stationary. min x - y at (0, 1) lowers along the row (y up, x down is blocked, x up and
+    y up is not): not stationary."""
+    from trenchopt.sizing.kkt import first_order_multipliers
+
+    J = np.array([[-1.0, -1.0]])
+    lbx, ubx = np.zeros(2), np.full(2, np.inf)
+    lbg, ubg = np.array([-np.inf]), np.array([-1.0])
+    for z in ([1.0, 0.0], [0.5, 0.5], [0.0, 1.0]):
+        z = np.array(z)
+        lam_g, lam_x = first_order_multipliers(np.array([1.0, 1.0]), J, z, J @ z, lbx, ubx, lbg, ubg)
+        assert np.allclose(np.array([1.0, 1.0]) + J.T @ lam_g + lam_x, 0.0, atol=1e-12)
+        assert lam_g[0] >= 0 and np.all(lam_x <= 1e-15)  # the row on its upper bound, x on its lower
+    z = np.array([1.0, 1.0])
+    assert first_order_multipliers(np.array([1.0, 1.0]), J, z, J @ z, lbx, ubx, lbg, ubg) is None
+    z = np.array([0.0, 1.0])
+    assert first_order_multipliers(np.array([1.0, -1.0]), J, z, J @ z, lbx, ubx, lbg, ubg) is None
+
+
+def test_a_polish_skipped_at_a_stationary_start_keeps_ipopts_t_act():
+    """Both reference fronts' tie-breaking polish (T_act at the final integers, mass held within
+    its sliver): where the start already meets the polish's first-order conditions it is not
+    solved; every point's mass equals that of Ipopt's polish from the same start (monkeypatched
+    off) to the sliver's 1e-8 (the polish may spend it), its T_act to 1e-8 relative where both
+    report the same m, n (where several tie in mass, the point a front reports depends on its
+    start: one of the 14 on the exact front, 9 x 4 against 15 x 3), and most polishes were
+    skipped."""
+    from trenchopt.pareto import compute_front
+    from trenchopt.sizing import problem as nlp
+    from trenchopt.sizing.problem import STATIONARY_STATUS
+
+    study = reference().with_limits(vdot_required=0.01245)
+    for s in (study, study.fix("m", 15).fix("n", 6)):
+        fast = compute_front(s, ("mass", "-vdot"), 12, progress=False, refine=0)
+        original = nlp.SizingProblem.stationary
+        nlp.SizingProblem.stationary = lambda self, *a, **k: None
+        try:
+            slow = compute_front(s, ("mass", "-vdot"), 12, progress=False, refine=0)
+        finally:
+            nlp.SizingProblem.stationary = original
+        skipped = sum(r.solver["statuses"].get(STATIONARY_STATUS, 0) for r in fast.results)
+        assert skipped >= 6 and not any(STATIONARY_STATUS in r.solver["statuses"] for r in slow.results)
+        same = 0
+        for a, b in zip(fast.results, slow.results):
+            assert a.outputs["mass"] == pytest.approx(b.outputs["mass"], rel=2e-8)
+            if (a.design.get("m"), a.design.get("n")) == (b.design.get("m"), b.design.get("n")):
+                same += 1
+                assert a.outputs["T_act"] == pytest.approx(b.outputs["T_act"], rel=1e-8)
+        assert same >= len(fast.results) - 1

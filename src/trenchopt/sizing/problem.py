@@ -29,7 +29,7 @@ import math
 import threading
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -44,7 +44,7 @@ from ..study import Study
 from ..interrupts import call_solver
 from ..interrupts import check as check_interrupted
 from .buffered import BufferedFunction
-from .kkt import ActiveSetNewton
+from .kkt import ActiveSetNewton, first_order_multipliers
 
 IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-10,
          "ipopt.bound_relax_factor": 0.0,  # constraints met exactly (to tol), as Newton's re-solves meet them
@@ -56,6 +56,8 @@ OPERATING = ("U", "f", "d")  # the variables a context with its own operating po
 TIE = "theta_m"  # the exit-angle variable of each context
 FEASIBLE_SLACK = 1e-7  # total scaled slack of an elastic solution below this: no relaxation needed
 NEWTON_STATUS = "Newton_KKT_Verified"  # a warm re-solve that Newton's method found and verified
+STATIONARY_STATUS = "Start_First_Order_Verified"  # a polish whose start already meets its first-order conditions
+ROW_TOL = 1e-9  # a start within this (scaled, relative) of every row's limit meets it (SizingProblem.stationary)
 ALTERNATIVE_R = (0.1, 0.4, 0.8)  # other starts: R at these fractions of its range, in log scale
 
 
@@ -94,7 +96,8 @@ class NLPSolution:
     wall_time: float
     elastic: bool = False
     method: str = "ipopt"  # "newton": a warm re-solve on the active set, verified (sizing/kkt.py);
-    # "ipopt+newton": Ipopt's solution put exactly on its active set by Newton
+    # "ipopt+newton": Ipopt's solution put exactly on its active set by Newton; "stationary": the
+    # start, which met the problem's first-order conditions (SizingProblem.stationary)
     callback_time: float = 0.0  # of wall_time, the time spent evaluating the NLP's functions (the model)
     # the roots of the search that found it, by region of R ((lo, hi) -> NLPSolution) and by
     # front anchor (integer.AnchorRoot(k) -> the root started from anchor k): where the next
@@ -375,12 +378,8 @@ class SizingProblem:
         p = self.p0 if params is None else params
         lbz, ubz = self.bounds(fixed, box, p)
         is_elastic = elastic is not False
-        w = np.zeros(len(self.objectives)) if is_elastic else np.array([weights.get(k, 0.0) for k in self.objectives])
-        ubg = np.concatenate([np.zeros(self.n_rows + self.n_ties),
-                              [eps[k] / self.objective_scale[i] if eps and k in eps else np.inf
-                               for i, k in enumerate(self.objectives)]])
-        lbg = np.concatenate([np.full(self.n_rows, -np.inf), np.zeros(self.n_ties),
-                              np.full(len(self.objectives), -np.inf)])
+        w = np.zeros(len(self.objectives)) if is_elastic else self._weights(weights)
+        lbg, ubg = self._row_bounds(eps)
         x0 = np.clip(start.z[: self.n_vars] if start is not None else self.z0, lbz, ubz)
         if is_elastic:
             slack_ub = np.zeros(self.n_rows)
@@ -430,6 +429,47 @@ class SizingProblem:
         if self._newton is not None:
             result.callback_time += self._newton.eval_time - evaluated
         return result
+
+    def stationary(self, weights: Mapping[str, float], start: NLPSolution, *, fixed=None,
+                   eps: Mapping[str, float] | None = None) -> NLPSolution | None:
+        """`start` as the solution of this problem where it is feasible and already meets its
+        first-order conditions (kkt.first_order_multipliers: no direction that the active
+        constraints allow lowers the objective), else None. Its value is this objective's; its
+        point and multipliers are the start's (where the next point of a front starts: the
+        multipliers that meet these conditions need not be unique at such a degenerate point,
+        and starting from a choice of them lost two points of the exact reference front).
+
+        A lexicographic polish (SizingProblem.solve, sliver) starts on the earlier stage's
+        optimum, where the tie-breaking objective (T_act) is mostly as low as the sliver allows
+        already: at 82 of the 100 polishes of the two 50-point reference fronts, where Ipopt
+        had ended 9 iterations (3.6 ms) later within 2e-9 (relative) of the start's T_act."""
+        if not self.newton:  # Ipopt alone, the reference of the fast paths
+            return None
+        p = np.concatenate([self.p0, self._weights(weights)])
+        lbz, ubz = self.bounds(fixed, None)
+        lbg, ubg = self._row_bounds(eps)
+        z = start.z[: self.n_vars]
+        t0, evaluated = time.perf_counter(), self._kkt().eval_time
+        f, g, J, grad, _ = self._kkt()._eval(z, p, start.lam_g)
+        inside = (np.all(z >= lbz) and np.all(z <= ubz) and np.all(g <= ubg + ROW_TOL * np.maximum(1.0, np.abs(ubg)))
+                  and np.all(g >= lbg - ROW_TOL * np.maximum(1.0, np.abs(lbg))))
+        if not inside or first_order_multipliers(grad, J, z, g, lbz, ubz, lbg, ubg) is None:
+            return None
+        return replace(start, f=f, status=STATIONARY_STATUS, success=True, iterations=0,
+                       wall_time=time.perf_counter() - t0, method="stationary",
+                       callback_time=self._kkt().eval_time - evaluated)
+
+    def _weights(self, weights: Mapping[str, float]) -> np.ndarray:
+        return np.array([weights.get(k, 0.0) for k in self.objectives])
+
+    def _row_bounds(self, eps: Mapping[str, float] | None):
+        """(lbg, ubg) of the rows (<= 0), the ties (= 0) and the objectives (<= eps, scaled)."""
+        ubg = np.concatenate([np.zeros(self.n_rows + self.n_ties),
+                              [eps[k] / self.objective_scale[i] if eps and k in eps else np.inf
+                               for i, k in enumerate(self.objectives)]])
+        lbg = np.concatenate([np.full(self.n_rows, -np.inf), np.zeros(self.n_ties),
+                              np.full(len(self.objectives), -np.inf)])
+        return lbg, ubg
 
     # -- reading a solution ----------------------------------------------------------------
     def design(self, z: np.ndarray, params: np.ndarray | None = None, context: int = 0) -> dict[str, float]:

@@ -108,8 +108,9 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
         notes.append(f"stage '{names[-1]}' failed ({dict(stages[-1].statuses)}); "
                      "the result is the previous stage's optimum")
     final, integers = final_stage.solution, final_stage.integers
-    for name in polish:
-        polished = _counted(solver, problem.solve({name: 1.0}, fixed=integers, eps=bounds, start=final, sliver=True))
+    for name in polish:  # each from the point before, unless that point is already its optimum
+        polished = _counted(solver, problem.stationary({name: 1.0}, final, fixed=integers, eps=bounds)
+                            or problem.solve({name: 1.0}, fixed=integers, eps=bounds, start=final, sliver=True))
         if polished.success:
             final = polished
             value = polished.f * problem.objective_scale[problem.objectives.index(name)]
