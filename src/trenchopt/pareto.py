@@ -286,7 +286,8 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
 
     def seed(i: int):
         """Where point i starts: the solved point nearest to it on the walk, on either side, an
-        anchor too (its NLP solution, multipliers too, and its integers as the first incumbent)."""
+        anchor too (its NLP solution, multipliers too, and a sweep point's integers as the first
+        incumbent: an anchor's were measured slower)."""
         solved = [(abs(place(j) - walk(epss[i])), j) for j in results if results[j].success and j in solutions]
         if not solved:
             return None, None

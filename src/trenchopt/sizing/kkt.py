@@ -73,7 +73,7 @@ class ActiveSetNewton:
         self.eval_time = 0.0  # seconds spent evaluating the NLP's functions, in all solves
         self._last = None  # the last evaluation's (f, g, J, grad, H), for the inputs in self._in
 
-    def _eval(self, z, p, lam):
+    def evaluate(self, z, p, lam):
         """f, g, J, grad f and the Hessian of the Lagrangian at (z, p, lam); the last evaluation
         again where its inputs are the same (a Newton run that starts where the one before
         ended, with no multiplier changed). The function is pure: the memory changes no result."""
@@ -98,7 +98,7 @@ class ActiveSetNewton:
                                                    for a in (z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg))
         z, rows, bounds, lam = kernels.start_sets(z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg)
         iterations = 0
-        J = self._eval(z, p, lam)[2]
+        J = self.evaluate(z, p, lam)[2]
         for _ in range(MAX_CHANGES + 1):
             kernels.independent(J, lam, lam_x0, rows, bounds, lbg, ubg, lbx, ubx)  # J of the current point
             kernels.hold(z, lam, rows, bounds, lbx, ubx)
@@ -140,7 +140,7 @@ class ActiveSetNewton:
         z, lam = z.copy(), lam.copy()  # moved in place by the steps
         previous = np.inf
         for its in range(kernels.MAX_NEWTON + 1):
-            f, g, J, grad, H = self._eval(z, p, lam)
+            f, g, J, grad, H = self.evaluate(z, p, lam)
             if its == 0:
                 act, target, step_vars = kernels.newton_setup(free, rows, lbg, ubg, J, grad, H)
             done, previous = kernels.newton_step(z, lam, g, J, grad, H, act, target, step_vars, free, its, previous)

@@ -450,7 +450,7 @@ class SizingProblem:
         lbg, ubg = self._row_bounds(eps)
         z = start.z[: self.n_vars]
         t0, evaluated = time.perf_counter(), self._kkt().eval_time
-        f, g, J, grad, _ = self._kkt()._eval(z, p, start.lam_g)
+        f, g, J, grad, _ = self._kkt().evaluate(z, p, start.lam_g)
         inside = (np.all(z >= lbz) and np.all(z <= ubz) and np.all(g <= ubg + ROW_TOL * np.maximum(1.0, np.abs(ubg)))
                   and np.all(g >= lbg - ROW_TOL * np.maximum(1.0, np.abs(lbg))))
         if not inside or first_order_multipliers(grad, J, z, g, lbz, ubz, lbg, ubg) is None:
