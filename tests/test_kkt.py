@@ -78,30 +78,30 @@ def test_an_interrupt_while_the_kernels_load_comes_right_after_the_load(monkeypa
 
 # ------------------------------------------------------------------ a start that is already optimal
 
-def test_first_order_multipliers_of_hand_made_points():
+def test_first_order_conditions_at_hand_made_points():
     """min x + y over x >= 0, y >= 0 and x + y >= 1 (g = -(x + y) <= -1), by hand: at (1, 0),
-    (0.5, 0.5) and (0, 1) the gradient (1, 1) is the row's gradient (-1, -1) times -1 (lam_g = 1,
-    the row on its upper bound); at (1, 0) and (0, 1) a variable's bound is active too, and the
-    multipliers need not be unique there: any valid set will do. At (1, 1) nothing is active:
-    not stationary. min x - y at (0, 1) lowers along the row (y up, x down is blocked, x up and
-    y up is not): not stationary."""
-    from trenchopt.sizing.kkt import first_order_multipliers
+    (0.5, 0.5) and (0, 1) the gradient (1, 1) is the row's multiplier 1 times its outward normal
+    (1, 1); at (1, 0) and (0, 1) a variable's bound is active too, and the multipliers are not
+    unique there. At (1, 1) nothing is active: not stationary. min x - y at (0, 1) lowers along
+    the row (x down is blocked, y up and x up is not): not stationary; nor is (0.5, 0.5) moved
+    off the row by 1e-6 (beyond the activity tolerance)."""
+    from trenchopt.sizing.kkt import meets_first_order
 
     J = np.array([[-1.0, -1.0]])
     lbx, ubx = np.zeros(2), np.full(2, np.inf)
     lbg, ubg = np.array([-np.inf]), np.array([-1.0])
-    for z in ([1.0, 0.0], [0.5, 0.5], [0.0, 1.0]):
+
+    def stationary(grad, z):
         z = np.array(z)
-        lam_g, lam_x = first_order_multipliers(np.array([1.0, 1.0]), J, z, J @ z, lbx, ubx, lbg, ubg)
-        assert np.allclose(np.array([1.0, 1.0]) + J.T @ lam_g + lam_x, 0.0, atol=1e-12)
-        assert lam_g[0] >= 0 and np.all(lam_x <= 1e-15)  # the row on its upper bound, x on its lower
-    z = np.array([1.0, 1.0])
-    assert first_order_multipliers(np.array([1.0, 1.0]), J, z, J @ z, lbx, ubx, lbg, ubg) is None
-    z = np.array([0.0, 1.0])
-    assert first_order_multipliers(np.array([1.0, -1.0]), J, z, J @ z, lbx, ubx, lbg, ubg) is None
+        return meets_first_order(np.array(grad), J, z, J @ z, lbx, ubx, lbg, ubg)
+
+    assert all(stationary([1.0, 1.0], z) for z in ([1.0, 0.0], [0.5, 0.5], [0.0, 1.0]))
+    assert not stationary([1.0, 1.0], [1.0, 1.0])
+    assert not stationary([1.0, -1.0], [0.0, 1.0])
+    assert not stationary([1.0, 1.0], [0.5, 0.500001])
 
 
-def test_a_polish_skipped_at_a_stationary_start_keeps_ipopts_t_act():
+def test_a_polish_skipped_at_a_stationary_start_keeps_ipopts_t_act(monkeypatch):
     """Both reference fronts' tie-breaking polish (T_act at the final integers, mass held within
     its sliver): where the start already meets the polish's first-order conditions it is not
     solved; every point's mass equals that of Ipopt's polish from the same start (monkeypatched
@@ -116,12 +116,9 @@ def test_a_polish_skipped_at_a_stationary_start_keeps_ipopts_t_act():
     study = reference().with_limits(vdot_required=0.01245)
     for s in (study, study.fix("m", 15).fix("n", 6)):
         fast = compute_front(s, ("mass", "-vdot"), 12, progress=False, refine=0)
-        original = nlp.SizingProblem.stationary
-        nlp.SizingProblem.stationary = lambda self, *a, **k: None
-        try:
+        with monkeypatch.context() as patched:
+            patched.setattr(nlp.SizingProblem, "stationary", lambda self, *a, **k: None)
             slow = compute_front(s, ("mass", "-vdot"), 12, progress=False, refine=0)
-        finally:
-            nlp.SizingProblem.stationary = original
         skipped = sum(r.solver["statuses"].get(STATIONARY_STATUS, 0) for r in fast.results)
         assert skipped >= 6 and not any(STATIONARY_STATUS in r.solver["statuses"] for r in slow.results)
         same = 0

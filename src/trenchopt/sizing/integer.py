@@ -282,18 +282,15 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     names = integer_names(problem)
     result = IntegerOptimum(None, {})
     node = _Nodes(problem, result, weights=weights, eps=eps, elastic=elastic, sliver=sliver)
+    root = {k: (problem.study.variables[k].lower, problem.study.variables[k].upper) for k in names}
+    solved, failure = _roots(problem, node, result, root_starts(problem, start, extra_starts, empty_regions, sliver),
+                             root)
     if not names:  # one continuous problem: the best of its basins
-        sol, held, unproven = None, None, False
-        for k, (other, region, key) in enumerate(root_starts(problem, start, extra_starts, empty_regions, sliver)):
-            alt = node(other, thorough=k == 0 and not region, box=region or None, root=True, limit=bool(region))
-            _record_root(result, key, alt)
-            unproven |= bool(region) and not alt.success and alt.status != INFEASIBLE
-            if sol is None or (alt.success and (not sol.success or alt.f < sol.f - _tie(sol.f))):
-                sol, held = alt, key if region else None
-        if r_regions(problem) and (sol is None or not sol.success or unproven):
-            alt = _last_resort(result, node, {})
-            if sol is None or not sol.success or (alt.success and alt.f < sol.f - _tie(sol.f)):
-                sol, held = alt, None
+        sol, held = None, None
+        for alt, region in solved:
+            if sol is None or alt.f < sol.f - _tie(sol.f):
+                sol, held = alt, region.get("R")
+        sol = sol if sol is not None else failure
         if held:  # the best is a region's: on the whole range of R from its point (as a leaf below)
             sol = _off_region_edge(node, problem, sol, held)
         result.nodes = 1
@@ -301,31 +298,16 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         if not sol.success and sol.status != INFEASIBLE:
             result.unresolved.append({})
         return result
-    root = {k: (problem.study.variables[k].lower, problem.study.variables[k].upper) for k in names}
     counter = itertools.count()
     best = math.inf
-    # the root from every start (the given one, the others, each interval of R); each distinct
-    # basin it lands in is searched as a tree of its own, children starting from their parent:
-    # a start carried along a front must not hold the search in a basin that is no longer the
-    # best, and the integer optimum may lie in a basin whose relaxation is not the lowest
+    # each distinct basin the roots land in is searched as a tree of its own, children starting
+    # from their parent: a start carried along a front must not hold the search in a basin that
+    # is no longer the best, and the integer optimum may lie in a basin whose relaxation is not
+    # the lowest
     basins: list[tuple[NLPSolution, dict]] = []  # (root solution, its region of R)
-    failure, unproven = None, False
-    for k, (other, region, key) in enumerate(root_starts(problem, start, extra_starts, empty_regions, sliver)):
-        sol = node(other, thorough=k == 0 and not region, box={**root, **region}, root=True, limit=bool(region))
-        _record_root(result, key, sol)
-        if not sol.success:
-            unproven |= bool(region) and sol.status != INFEASIBLE
-            failure = failure if failure is not None and sol.status == INFEASIBLE else sol
-            continue
+    for sol, region in solved:
         if not any(_same_basin(problem, sol, b) for b, _ in basins):
             basins.append((sol, region))
-    if r_regions(problem) and (not basins or unproven):  # an interval of R no tree covers
-        sol = _last_resort(result, node, root)
-        if sol.success:
-            if not any(_same_basin(problem, sol, b) for b, _ in basins):
-                basins.append((sol, {}))
-        elif failure is None or sol.status != INFEASIBLE:
-            failure = sol  # a failure that proves nothing outweighs a finding of infeasibility
     if incumbent:  # a front's previous choice, from its own start and from the best root's basin
         firsts = [start] + [b for b, _ in sorted(basins, key=lambda b: b[0].f)[:1]]
         for first_start in firsts:
@@ -444,6 +426,31 @@ def _on_choice(problem: SizingProblem, sol: NLPSolution, choice: Mapping[str, in
     box, as after branching): the relaxation's KKT point is then the choice's own, the same
     rows and the same stationarity in the continuous variables, and its solve would return it."""
     return all(sol.z[problem.index(k)] == v / problem.scale[problem.index(k)] for k, v in choice.items())
+
+
+def _roots(problem: SizingProblem, node, result: IntegerOptimum, starts, box: dict):
+    """Every root of a search (``root_starts``: each on `box` and its interval of R), each kept
+    under its key, then the last resort where none succeeded or an interval's root failed
+    without proving it empty. Returns the roots that succeeded, in order, each with its
+    interval ({} for the whole range), and the failure that says most (None if none failed):
+    a failure that proves nothing outweighs a finding of infeasibility."""
+    solved, failure, unproven = [], None, False
+    for k, (start, region, key) in enumerate(starts):
+        sol = node(start, thorough=k == 0 and not region, box={**box, **region} or None, root=True,
+                   limit=bool(region))
+        _record_root(result, key, sol)
+        if sol.success:
+            solved.append((sol, region))
+            continue
+        unproven |= bool(region) and sol.status != INFEASIBLE
+        failure = failure if failure is not None and sol.status == INFEASIBLE else sol
+    if r_regions(problem) and (not solved or unproven):  # an interval of R no tree covers
+        sol = _last_resort(result, node, box)
+        if sol.success:
+            solved.append((sol, {}))
+        elif failure is None or sol.status != INFEASIBLE:
+            failure = sol
+    return solved, failure
 
 
 def _last_resort(result: IntegerOptimum, node, box: dict) -> NLPSolution:

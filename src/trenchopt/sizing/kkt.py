@@ -151,31 +151,22 @@ class ActiveSetNewton:
         return None
 
 
-def first_order_multipliers(grad, J, z, g, lbx, ubx, lbg, ubg, active: float = 1e-7, tol: float = 1e-9):
-    """Multipliers (lam_g, lam_x) that make z a first-order KKT point, if there are any: the
-    gradient of the objective a non-negative combination of the gradients of the constraints
-    active at z (each row, tie and variable bound within `active` of its limit, relative), with
-    a residual of stationarity below `tol` relative to the gradient (scipy's non-negative least
-    squares: the multipliers of a degenerate vertex need not be unique). CasADi's signs: positive
-    on an upper bound, negative on a lower one. None where no such multipliers exist."""
+def meets_first_order(grad, J, z, g, lbx, ubx, lbg, ubg, active: float = 1e-7, tol: float = 1e-9) -> bool:
+    """z meets the first-order optimality conditions: the gradient of the objective is a
+    non-negative combination of the outward gradients of the constraints active at z (each row,
+    tie and variable bound within `active` of its limit, relative), with a residual of
+    stationarity below `tol` relative to the gradient (scipy's non-negative least squares: at a
+    degenerate vertex the multipliers need not be unique, and any will do)."""
     from scipy.optimize import nnls
 
-    columns, owners = [], []  # each column with (row or bound, index, sign)
-    for kind, values, lower, upper, gradients in (("g", g, lbg, ubg, J), ("x", z, lbx, ubx, None)):
-        for i, (v, lo, hi) in enumerate(zip(values, lower, upper)):
-            column = gradients[i] if gradients is not None else np.eye(len(z))[i]
+    normals = []  # the outward normal of each active limit: +gradient at an upper one, - at a lower
+    for values, lower, upper, gradients in ((g, lbg, ubg, J), (z, lbx, ubx, np.eye(len(z)))):
+        for v, lo, hi, gradient in zip(values, lower, upper, gradients):
             if np.isfinite(hi) and hi - v <= active * max(1.0, abs(hi)):
-                columns.append(column)
-                owners.append((kind, i, 1.0))
+                normals.append(gradient)
             if np.isfinite(lo) and v - lo <= active * max(1.0, abs(lo)):
-                columns.append(-column)
-                owners.append((kind, i, -1.0))
-    lam_g, lam_x = np.zeros(len(g)), np.zeros(len(z))
-    if not columns:
-        return (lam_g, lam_x) if np.linalg.norm(grad) <= tol else None
-    coefficients, residual = nnls(np.array(columns).T, -np.asarray(grad))
-    if residual > tol * max(1.0, float(np.linalg.norm(grad))):
-        return None
-    for (kind, i, sign), c in zip(owners, coefficients):
-        (lam_g if kind == "g" else lam_x)[i] += sign * c
-    return lam_g, lam_x
+                normals.append(-gradient)
+    scale = tol * max(1.0, float(np.linalg.norm(grad)))
+    if not normals:
+        return float(np.linalg.norm(grad)) <= scale
+    return nnls(np.array(normals).T, -np.asarray(grad))[1] <= scale

@@ -44,7 +44,7 @@ from ..study import Study
 from ..interrupts import call_solver
 from ..interrupts import check as check_interrupted
 from .buffered import BufferedFunction
-from .kkt import ActiveSetNewton, first_order_multipliers
+from .kkt import ActiveSetNewton, meets_first_order
 
 IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-10,
          "ipopt.bound_relax_factor": 0.0,  # constraints met exactly (to tol), as Newton's re-solves meet them
@@ -433,7 +433,7 @@ class SizingProblem:
     def stationary(self, weights: Mapping[str, float], start: NLPSolution, *, fixed=None,
                    eps: Mapping[str, float] | None = None) -> NLPSolution | None:
         """`start` as the solution of this problem where it is feasible and already meets its
-        first-order conditions (kkt.first_order_multipliers: no direction that the active
+        first-order conditions (kkt.meets_first_order: no direction that the active
         constraints allow lowers the objective), else None. Its value is this objective's; its
         point and multipliers are the start's (where the next point of a front starts: the
         multipliers that meet these conditions need not be unique at such a degenerate point,
@@ -453,7 +453,7 @@ class SizingProblem:
         f, g, J, grad, _ = self._kkt().evaluate(z, p, start.lam_g)
         inside = (np.all(z >= lbz) and np.all(z <= ubz) and np.all(g <= ubg + ROW_TOL * np.maximum(1.0, np.abs(ubg)))
                   and np.all(g >= lbg - ROW_TOL * np.maximum(1.0, np.abs(lbg))))
-        if not inside or first_order_multipliers(grad, J, z, g, lbz, ubz, lbg, ubg) is None:
+        if not inside or not meets_first_order(grad, J, z, g, lbz, ubz, lbg, ubg):
             return None
         return replace(start, f=f, status=STATIONARY_STATUS, success=True, iterations=0,
                        wall_time=time.perf_counter() - t0, method="stationary",

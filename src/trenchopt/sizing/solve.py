@@ -125,10 +125,10 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
         notes.append("multipliers from the first stage's integer choice")
     result = _result(problem, study, objective, final, primary, solver, notes)
     result.solver["wall_time"] = time.perf_counter() - t0
-    regions = {r: root for r, root in stages[0].roots.items() if r is not None}
-    if regions:  # where the next search along a front starts its regions of R and its anchors
+    carried = {r: root for r, root in stages[0].roots.items() if r is not None}
+    if carried:  # where the next search along a front starts its regions of R and its anchors
         # (the cold start stays cold)
-        final = dataclasses.replace(final, roots=regions)
+        final = dataclasses.replace(final, roots=carried)
     return result, final
 
 
