@@ -255,6 +255,6 @@ def test_an_interrupted_run_ends_in_one_line_though_a_pool_left_a_semaphore(tmp_
         "cli.main = main\n"
         "cli.entry()\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=tmp_path)
-    time.sleep(0.5)  # the tracker reports after the run has ended (on its stderr, which is the pipe's)
+    # run() waits until every writer of the pipe, the tracker too, has closed it: no wait needed
     assert proc.returncode == 130
     assert proc.stderr.strip().splitlines() == ["trenchopt: interrupted"]

@@ -277,7 +277,7 @@ def _checkpoint(path, study, resume=False, restart=False):
 def _header(study):
     from trenchopt import __version__
 
-    return {"trenchopt_front": 1, "study_hash": study.hash, "objectives": ["mass", "-vdot"], "points": 4,
+    return {"trenchopt_front": 2, "study_hash": study.hash, "objectives": ["mass", "-vdot"], "points": 4,
             "refine": [0, REFINE_RESOLUTION],
             "version": __version__}
 
@@ -330,6 +330,15 @@ def test_every_refusal_names_a_flag_that_gets_past_it(tmp_path, reference_study,
                 _checkpoint(path, reference_study, resume=flag == "--resume", restart=flag == "--restart")
 
 
+def test_a_checkpoint_of_the_earlier_format_is_not_resumed(tmp_path, reference_study, checked):
+    """Format 1 did not record the roots from the other anchors, so its points would start the
+    next ones differently from the run that wrote them: refused, with the way past it."""
+    path = tmp_path / "checkpoint.jsonl"
+    _write_lines(path, [{**_header(reference_study), "trenchopt_front": 1}, _entry(0, checked)])
+    with pytest.raises(InputError, match="records an unfinished sweep of another study or front .*--restart"):
+        _checkpoint(path, reference_study, resume=True)
+
+
 def test_a_point_of_another_study_in_a_checkpoint_is_an_error(tmp_path, reference_study, checked):
     """What two concurrent runs without the lock would write: one header, both studies' points."""
     path = tmp_path / "checkpoint.jsonl"
@@ -355,8 +364,8 @@ _NLP = {"z": [0.1], "lam_g": [0.0], "lam_x": [0.0], "f": 1.0, "status": "Solve_S
     (lambda e: e.pop("result"), "line 2: not a point of a front"),
     (lambda e: e.update(nlp={"z": ["x"], "lam_g": [], "lam_x": [], "f": 1.0, "status": "Solve_Succeeded",
                              "success": True, "iterations": 3}), "line 2: its NLP solution (nlp) is not numbers"),
-    (lambda e: e.update(nlp={**_NLP, "roots": [{"anchor": True, **_NLP}]}), "line 2: its NLP solution (nlp) is not"),
-    (lambda e: e.update(nlp={**_NLP, "roots": [{"anchor": 0, "R": [0.2, 0.3], **_NLP}]}),
+    (lambda e: e.update(nlp={**_NLP, "roots": [{"other_anchor": True, **_NLP}]}), "line 2: its NLP solution (nlp) is not"),
+    (lambda e: e.update(nlp={**_NLP, "roots": [{"other_anchor": 0, "R": [0.2, 0.3], **_NLP}]}),
      "line 2: its NLP solution (nlp) is not"),
     (lambda e: e.update(nlp={**_NLP, "roots": [{"R": [0.2], **_NLP}]}), "line 2: its NLP solution (nlp) is not"),
 ])

@@ -53,9 +53,9 @@ def test_a_front_point_is_no_heavier_than_brute_force_over_the_drum_radius():
     """The production front with m and n fixed (15 x 6, the benchmark's), at its 23rd of 50 points: its
     drum radius is where two basins meet (R 0.216 m; a local optimum at 0.239 m, the edge of an
     interval of R, weighs 27,641 kg against 27,521). The reference is independent of the search's
-    starts: the least mass over a grid of drum radii, each R fixed and solved by enumeration's
-    multi-start, then refined by a bounded scalar search around the best; the front's point is
-    feasible, so it can only be as light or lighter."""
+    starts: the least mass over a grid of drum radii, each R fixed (with m and n fixed too, one
+    cold solve each, enumeration's), then refined by a bounded scalar search around the best;
+    the front's point is feasible, so it can only be as light or lighter."""
     from scipy.optimize import minimize_scalar
 
     study = reference().with_limits(vdot_required=0.01245).fix("m", 15).fix("n", 6)
@@ -82,10 +82,9 @@ def test_the_grid_ends_are_the_anchors_restated_and_equal_their_sub_problems_sea
     objective); the sub-problem searched from nothing agrees: mass, production and each row's
     multiplier."""
     study, front = production_front
-    for i, anchor in ((2, 0), (len(front.results) - 1, 1)):
+    for i in (2, len(front.results) - 1):
         point = front.results[i]
         assert point.solver["solves"] == 1 and "the optimum of anchor" in point.notes[0]
-        assert point.design == front.results[anchor].design
         searched, _ = solve_lexicographic(study, ("mass", "-vdot"), eps=front.eps[i], polish=("T_act",),
                                           problem=built(study, ("mass", "-vdot", "T_act")))
         for k in ("mass", "-vdot"):

@@ -489,7 +489,7 @@ class _Checkpoint:
                  refine: tuple = (0, REFINE_RESOLUTION)):
         from . import __version__
 
-        self.header = {"trenchopt_front": 1, "study_hash": study.hash, "objectives": list(objectives),
+        self.header = {"trenchopt_front": FORMAT, "study_hash": study.hash, "objectives": list(objectives),
                        "points": points, "refine": list(refine), "version": __version__}
         self._record = Checkpoint(path if path else None, self.header, kind="trenchopt_front", run="sweep",
                                   others="another study or front", entry=self._point, resume=resume,
@@ -538,7 +538,7 @@ def _solution_data(sol: NLPSolution | None) -> dict | None:
     data = {"z": sol.z.tolist(), "lam_g": sol.lam_g.tolist(), "lam_x": sol.lam_x.tolist(), "f": sol.f,
             "status": sol.status, "success": sol.success, "iterations": sol.iterations}
     if sol.roots:
-        data["roots"] = [{**({"anchor": key.k} if isinstance(key, AnchorRoot) else {"R": list(key)}),
+        data["roots"] = [{**({"other_anchor": key.k} if isinstance(key, AnchorRoot) else {"R": list(key)}),
                           **_solution_data(root)} for key, root in sol.roots.items()]
     return data
 
@@ -547,13 +547,14 @@ def _solution_from(data: dict) -> NLPSolution:
     def array(values):
         return np.array([math.nan if v is None else v for v in values], dtype=float)
 
-    roots = {(AnchorRoot(r["anchor"]) if "anchor" in r else tuple(r["R"])): _solution_from(r)
+    roots = {(AnchorRoot(r["other_anchor"]) if "other_anchor" in r else tuple(r["R"])): _solution_from(r)
              for r in data.get("roots", ())} or None
     return NLPSolution(z=array(data["z"]), lam_g=array(data["lam_g"]), lam_x=array(data["lam_x"]),
                        f=math.nan if data["f"] is None else float(data["f"]), status=data["status"],
                        success=data["success"], iterations=data["iterations"], wall_time=0.0, roots=roots)
 
 
+FORMAT = 2  # of a front's checkpoint: 2 records each point's roots from the other anchors too
 _ENTRY_KEYS = {"index", "kind", "eps", "result", "nlp"}  # nlp: the point's NLP solution (warm starts)
 
 
@@ -561,23 +562,25 @@ def _whole_solution(nlp) -> bool:
     """A recorded NLP solution (or none) has numbers (null for nan) where a sweep reads them."""
     if nlp is None:
         return True
-    def number(v):
-        return v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
     roots = nlp.get("roots", []) if isinstance(nlp, dict) else None
-    return (isinstance(nlp, dict) and all(isinstance(nlp.get(k), list) and all(map(number, nlp[k]))
+    return (isinstance(nlp, dict) and all(isinstance(nlp.get(k), list) and all(map(_number, nlp[k]))
                                           for k in ("z", "lam_g", "lam_x"))
-            and number(nlp.get("f")) and isinstance(nlp.get("status"), str) and isinstance(nlp.get("success"), bool)
+            and _number(nlp.get("f")) and isinstance(nlp.get("status"), str) and isinstance(nlp.get("success"), bool)
             and isinstance(nlp.get("iterations"), int)
             and isinstance(roots, list) and all(isinstance(r, dict) and _root_key(r) and "roots" not in r
                                                 and _whole_solution(r) for r in roots))
 
 
+def _number(v) -> bool:
+    """A recorded number: a JSON number, or null for nan."""
+    return v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+
+
 def _root_key(root: dict) -> bool:
-    """A recorded root says where it is kept: its interval of R (two numbers), or the index of
-    its anchor (an integer), not both."""
-    if "anchor" in root:
-        k = root["anchor"]
+    """A recorded root says where it is kept: its interval of R (two numbers), or the place of
+    its anchor among the other anchors (a count), not both."""
+    if "other_anchor" in root:
+        k = root["other_anchor"]
         return "R" not in root and isinstance(k, int) and not isinstance(k, bool) and k >= 0
     R = root.get("R")
-    return isinstance(R, list) and len(R) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                                      for v in R)
+    return isinstance(R, list) and len(R) == 2 and all(v is not None and _number(v) for v in R)

@@ -236,8 +236,8 @@ def _in_carried_region(problem: SizingProblem, sol: NLPSolution, roots: Mapping)
 
 @dataclass(frozen=True)
 class AnchorRoot:
-    """The key in IntegerOptimum.roots of the root started from a front's anchor k (its index
-    among the extra starts)."""
+    """The key in IntegerOptimum.roots of the root started from the k-th of a front's other
+    anchors (the k-th extra start: anchor k + 1 of a front)."""
 
     k: int
 
@@ -370,7 +370,9 @@ class _Nodes:
     search's trees overlap (one per basin: the whole range of R from the start and the anchors,
     and each interval of R), and each would otherwise prove again what another proved: 18 of the
     34 infeasible nodes along the exact reference front lay inside a box the same search had
-    found infeasible, at 12 ms each (an Ipopt solve that fails, and the elastic check).
+    found infeasible when this was written, at 12 ms each (an Ipopt solve that fails, and the
+    elastic check); 3 of 17 since the trees of roots that differ only where the objective is
+    flat are one (``_same_basin``).
 
     A verdict is a local one (Ipopt's, and the elastic problem's from the same start), so it is
     not kept where the search has found a feasible point inside its box, and it is dropped when
@@ -383,14 +385,13 @@ class _Nodes:
         self.feasible: list[NLPSolution] = []
 
     def __call__(self, start: NLPSolution | None, thorough: bool = False, fixed=None, box=None, root: bool = False,
-                 limit: bool = False, newton_first: bool = True) -> NLPSolution:
+                 limit: bool = False) -> NLPSolution:
         where = {**{k: (v, v) for k, v in (fixed or {}).items()}, **(box or {})}
         if not root:
             for known, verdict in self.infeasible:
                 if self._inside(where, known):
                     return verdict
-        sol = solve_node(self.problem, self.record, start, thorough, limit, fixed=fixed, box=box,
-                         newton_first=newton_first, **self.kw)
+        sol = solve_node(self.problem, self.record, start, thorough, limit, fixed=fixed, box=box, **self.kw)
         if sol.success:
             self.feasible.append(sol)
             self.infeasible = [(b, v) for b, v in self.infeasible if not self._holds(b, sol)]
@@ -467,17 +468,23 @@ def _off_region_edge(solve, problem: SizingProblem, sol: NLPSolution, region: tu
     """A solution found with R held in its interval `region` (lo, hi), solved again on the whole
     range of R from its point (`solve(start, **kw)`): a point held by the interval's edge, which
     is not a bound of the study, moves on to the study's optimum; kept where that is no worse.
-    A point with R inside the interval (its bounds inactive) is already a KKT point on the whole
-    range, and is kept as it is (the re-solve was one more Ipopt iteration in a sliver)."""
+    A point with R inside the interval (its bounds inactive), or on an edge that is the study's
+    own bound, is already a KKT point on the whole range, and is kept as it is.
+
+    The re-solve starts without the multiplier of the edge, whose bound is gone: Newton would
+    take R's bound as still active from it and hold R on the study's own bound instead, and go
+    from there to another basin (R 0.239 -> 0.171 m at a point of the front with m and n fixed,
+    27,641 kg kept against the optimum's 27,521 kg at R 0.216 m, which the re-solve now finds)."""
     j = problem.index("R")
     R = sol.z[j] * problem.scale[j]
-    if region[0] * (1 + EDGE) < R < region[1] * (1 - EDGE):
+    var = problem.study.variables["R"]
+    on_lower = R <= region[0] * (1 + EDGE) and region[0] > var.lower
+    on_upper = R >= region[1] * (1 - EDGE) and region[1] < var.upper
+    if not (on_lower or on_upper):
         return sol
-    whole = solve(sol, **kw)
-    if whole.method == "newton" and not whole.f <= sol.f + _tie(sol.f):
-        # Newton's step from the edge left for another basin, a worse one (R 0.239 -> 0.171 m
-        # on the front with m and n fixed): Ipopt descends from the edge instead (-> 0.216 m)
-        whole = solve(sol, newton_first=False, **kw)
+    lam_x = sol.lam_x.copy()
+    lam_x[j] = 0.0
+    whole = solve(replace(sol, lam_x=lam_x), **kw)
     return whole if whole.success and whole.f <= sol.f + _tie(sol.f) else sol
 
 

@@ -363,7 +363,7 @@ class SizingProblem:
     def solve(self, weights: Mapping[str, float], *, fixed=None, box=None, eps: Mapping[str, float] | None = None,
               params: np.ndarray | None = None, start: NLPSolution | None = None,
               elastic: bool | Sequence[int] = False, hot: bool = True, sliver: bool = False,
-              newton_first: bool = True, max_iter: int | None = None) -> NLPSolution:
+              max_iter: int | None = None) -> NLPSolution:
         """Minimise sum(weights[k]*J_k/scale_k) subject to the rows and J_k <= eps[k].
 
         elastic: minimise instead the sum of the scaled violations of the rows (all, or the rows
@@ -372,8 +372,6 @@ class SizingProblem:
         nearby problem). sliver: the start is the optimum of the stage before, held by an
         epsilon bound a hair above it (a lexicographic polish): Ipopt with the warm-start
         settings (about 10 iterations instead of 30 in the thin feasible set), not Newton first.
-        newton_first: False also keeps a warm solve from trying Newton first (Ipopt's descent
-        from the start, where Newton's step has left the start's basin).
         max_iter: Ipopt's iteration limit for this solve, if not its default (IPOPT's)."""
         p = self.p0 if params is None else params
         lbz, ubz = self.bounds(fixed, box, p)
@@ -397,7 +395,7 @@ class SizingProblem:
         # in a sliver Newton is not tried first: it starts on the earlier stage's optimum, a
         # degenerate vertex, and ended there on multipliers of the wrong sign in 61 of 66
         # slivers along the exact reference front and in all of optimize's (0.8 ms each)
-        if warm and not is_elastic and self.newton and newton_first and not sliver:
+        if warm and not is_elastic and self.newton and not sliver:
             kkt = self._kkt().solve(start.z[: self.n_vars], start.lam_g, start.lam_x, lbz, ubz, lbg, ubg, args["p"])
             check_interrupted()  # CasADi's function calls swallow a Ctrl-C too
             if kkt is not None:

@@ -414,8 +414,8 @@ def solve_route(study: Study, objective: Sequence[str] | None = None, *, method:
                 for k in integer_names(problem)}
     stages, held = _stages(problem, record, (*objective, *polish), bounds, integers, final)
     point, notes = _operating_point(problem, record, objective, stages, final)
-    solver.update(solves=solver["solves"] + record.solves, iterations=solver["iterations"] + record.iterations,
-                  ipopt_time=solver["ipopt_time"] + record.wall_time)
+    solver["statuses"] = dict(solver.get("statuses", {}))  # sized's own stay as they were
+    record.add_to(solver)
     result = _result(problem, study, objective, stages, held, point, solver, [*sized.notes, *notes])
     result.solver["wall_time"] = time.perf_counter() - t0
     return result, final
