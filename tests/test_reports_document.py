@@ -168,7 +168,10 @@ def test_the_solver_appendix_explains_pruned_nodes():
     from trenchopt.report.design import design_report
 
     optimum = cases.optimum()
-    statuses = {**optimum.solver["statuses"], "Infeasible_Problem_Detected": 3, "Newton_KKT_Verified": 2}
+    from trenchopt.sizing.problem import NEWTON_STATUS, STATIONARY_STATUS
+
+    statuses = {**optimum.solver["statuses"], "Infeasible_Problem_Detected": 3, NEWTON_STATUS: 2,
+                STATIONARY_STATUS: 1}
     pruned = dataclasses.replace(optimum, solver={**optimum.solver, "statuses": statuses})
     appendix = " ".join(b.text for b in _section(design_report(pruned, study=cases.study()), "Appendix: solver").blocks
                         if isinstance(b, Paragraph))
@@ -176,6 +179,8 @@ def test_the_solver_appendix_explains_pruned_nodes():
     assert "pruned" in appendix and "not a failure of the optimum" in appendix
     # trenchopt's own Newton re-solves are not passed off as an Ipopt status
     assert "'Newton_KKT_Verified' × 2: a warm re-solve by Newton's method" in appendix
+    assert "'Start_First_Order_Verified' × 1: a tie-breaking polish not solved" in appendix
+    assert "Ipopt documentation" not in appendix
 
 
 # -- the Pareto report -------------------------------------------------------------------------------
