@@ -103,7 +103,7 @@ def size_scenarios(study: Study, scenarios: Sequence[Scenario] | None = None, *,
         check_interrupted()  # a Ctrl-C that CasADi swallowed records nothing
         i = todo[outcome.index]
         run = ScenarioRun(scenarios[i], outcome.value, outcome.error, outcome.traceback)
-        record.put({"index": i, "study_hash": hashes[i], "run": run.to_dict()})
+        record.put(lambda: {"index": i, "study_hash": hashes[i], "run": run.to_dict()})
         runs[i] = run
         bar.update(1)
 

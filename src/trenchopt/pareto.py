@@ -309,16 +309,22 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     # a grid point that bounds every other objective by an anchor's own value (the grid's ends
     # on a front of two objectives) has that anchor's optimum: restated, not searched again
     # (the far end was the dearest point of both reference fronts: 100 ms of branch-and-bound)
+    # (and each seeds the points beside it: its multipliers are this front's, an anchor's are not)
     for i, e in epss.items():
         k = _anchor_at(e, [results[k] for k in range(n_anchor)])
-        if i not in done and k is not None and k in solutions:
+        if k is None or k not in solutions:
+            continue
+        if i not in done:
             point = restated(study, objectives, solutions[k], _integers(study, results[k]) or {}, problem=problem,
                              eps=e, method=method, of=f"anchor {k} ({objectives[k]})")
-            if point is not None:
-                record.put(i, "sweep", e, *point)
-                done[i] = point
+            if point is None:
+                continue
+            record.put(i, "sweep", e, *point)
+            done[i] = point
+        results[i], solutions[i] = done[i]
     _run_chains(shared, [[(i, kinds[i], epss[i], done.get(i)) for i in chain] for chain in chains], seed,
-                order is not None, record, results, solutions, bar, workers, scheduler, on_point)
+                "live" if order is not None else "skeleton", record, results, solutions, bar, workers, scheduler,
+                on_point)
     bar.close()
     # adaptive refinement (two objectives): rounds of points, one in every gap wider than the
     # resolution, each from the nearest point solved before its round
@@ -331,7 +337,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
             i = max(epss) + 1
             epss[i], kinds[i] = e, "refine"
             chain_points.append([(i, "refine", e, record.get(i) if record.get(i)[0] is not None else None)])
-        _run_chains(shared, chain_points, seed, False, record, results, solutions, None, workers, scheduler,
+        _run_chains(shared, chain_points, seed, "round", record, results, solutions, None, workers, scheduler,
                     on_point)
         refine -= len(added)
     record.complete()
@@ -369,12 +375,16 @@ def _integers(study: Study, result: SizingResult) -> dict | None:
     return {k: int(round(result.design[k])) for k in ("m", "n") if k in study.variables} or None
 
 
-def _run_chains(shared, chains, seed, live_seeds: bool, record, results, solutions, bar, workers, scheduler,
+def _run_chains(shared, chains, seed, seeds: str, record, results, solutions, bar, workers, scheduler,
                 on_point) -> None:
-    """Solve chains of points; each chain's points in turn, the first from `seed` (evaluated
-    when the chain is handed out: before any chain runs, unless `live_seeds`, a single chain in
-    a given order, where every point takes the nearest point solved so far). Points read back
-    from the checkpoint are not solved again but still seed the rest of their chain."""
+    """Solve chains of points; each chain's points in turn, the first from `seed`, evaluated
+    where `seeds` says: "round", when the chains are handed out, before any of them runs (a
+    round of refinement points); "skeleton", each chain's first point solved first, in this
+    process and in the chains' order, each from the nearest point solved before it (the chain
+    before's first point, not an anchor half the front away), then the rest of every chain from
+    its first point; "live", a single chain in a given order, where every point takes the
+    nearest point solved so far. Points read back from the checkpoint are not solved again but
+    still seed the rest of their chain. The starts depend neither on the workers nor on a resume."""
     def finished(i, kind, eps, r, sol, fresh):
         if fresh:
             record.put(i, kind, eps, r, sol)
@@ -386,15 +396,18 @@ def _run_chains(shared, chains, seed, live_seeds: bool, record, results, solutio
         if on_point is not None:
             on_point(i, r)
 
-    if live_seeds:
+    if seeds != "round":
         problem = built(shared[0], shared[1] + shared[2])
-        for i, kind, eps, stored in chains[0]:
+        walked = chains[0] if seeds == "live" else [points[0] for points in chains]
+        for i, kind, eps, stored in walked:
             if stored is not None:
                 finished(i, kind, eps, *stored, fresh=False)
                 continue
             r, sol = _solve_point(problem, shared, eps, *seed(i))
             finished(i, kind, eps, r, sol, fresh=True)
-        return
+        if seeds == "live":
+            return
+        chains = [points[1:] for points in chains if len(points) > 1]
     cases = [(points, seed(points[0][0])) for points in chains]
     serial = scheduler is None and ((workers or default_workers()) == 1 or len(cases) <= 1)
     if serial:  # in this process, each point recorded as it is solved
@@ -525,8 +538,8 @@ class _Checkpoint:
 
     def put(self, index: int, kind: str, eps: dict, result: SizingResult, solution: NLPSolution | None) -> None:
         check_interrupted()  # a Ctrl-C that CasADi swallowed records nothing
-        self._record.put({"index": index, "kind": kind, "eps": eps, "result": result.to_dict(),
-                          "nlp": _solution_data(solution)})
+        self._record.put(lambda: {"index": index, "kind": kind, "eps": eps, "result": result.to_dict(),
+                                  "nlp": _solution_data(solution)})
 
 
 def _solution_data(sol: NLPSolution | None) -> dict | None:
