@@ -53,3 +53,24 @@ def least_power() -> Study:
     data["variables"]["m"] = {"lower": 2, "upper": 10}
     data["variables"]["n"] = {"lower": 2, "upper": 12}
     return Study.from_dict(data)
+
+
+def counted_solves(monkeypatch) -> list:
+    """A list that grows by one at every solve of any SizingProblem from here on: each call of
+    SizingProblem.solve, and each Newton-alone re-solve that verifies (one that does not is no
+    solve: the solve after it is) -- the independent count a result's solver statistics are
+    held to."""
+    from trenchopt.sizing.problem import SizingProblem
+
+    calls = []
+    solve, newton = SizingProblem.solve, SizingProblem.newton_solve
+
+    def counted_newton(self, *a, **kw):
+        sol = newton(self, *a, **kw)
+        if sol is not None:
+            calls.append(1)
+        return sol
+
+    monkeypatch.setattr(SizingProblem, "solve", lambda self, *a, **kw: calls.append(1) or solve(self, *a, **kw))
+    monkeypatch.setattr(SizingProblem, "newton_solve", counted_newton)
+    return calls

@@ -132,10 +132,11 @@ def test_the_nlp_is_finite_where_its_iterates_can_go():
 # ---------------------------------------------------------- failed solves are not infeasible
 
 class _Failing:
-    """Wraps SizingProblem.solve: solves matching `when(kw, solution)` end as an iteration limit."""
+    """Wraps SizingProblem.solve: solves matching `when(kw, solution)` end as an iteration limit
+    (and a Newton-alone re-solve matching it does not verify, so the solve after it fails)."""
 
     def __init__(self, problem, when):
-        self.problem, self.when, self.real = problem, when, problem.solve
+        self.problem, self.when, self.real, self.real_newton = problem, when, problem.solve, problem.newton_solve
         self.failed = 0
 
     def __call__(self, weights, **kw):
@@ -144,6 +145,17 @@ class _Failing:
             self.failed += 1
             sol.success, sol.status = False, "Maximum_Iterations_Exceeded"
         return sol
+
+    def newton(self, weights, start, **kw):
+        sol = self.real_newton(weights, start, **kw)
+        return None if sol is not None and self.when({**kw, "start": start}, sol) else sol
+
+
+def _fail(monkeypatch, problem, when) -> _Failing:
+    failing = _Failing(problem, when)
+    monkeypatch.setattr(problem, "solve", failing)
+    monkeypatch.setattr(problem, "newton_solve", failing.newton)
+    return failing
 
 
 def _relaxations(kw, sol):
@@ -156,8 +168,7 @@ def test_a_node_that_fails_is_split_not_pruned(monkeypatch):
     study = member(SLOT_MILLING[1], m_max=6, n_max=6)
     expected = brute_force(study).value
     problem = SizingProblem(study, study.objective[:1])
-    failing = _Failing(problem, _relaxations)
-    monkeypatch.setattr(problem, "solve", failing)
+    failing = _fail(monkeypatch, problem, _relaxations)
     result = branch_and_bound(problem, {"mass": 1.0})
     assert failing.failed > 0 and result.solution is not None and not result.unresolved
     scale = problem.objective_scale[0]
@@ -173,8 +184,7 @@ def test_an_integer_choice_no_start_solves_is_counted(monkeypatch):
         on = all(abs(sol.z[problem.index(k)] * problem.scale[problem.index(k)] - v) < 1e-9 for k, v in best.items())
         return kw.get("fixed") == best or on
 
-    failing = _Failing(problem, at_best)
-    monkeypatch.setattr(problem, "solve", failing)
+    failing = _fail(monkeypatch, problem, at_best)
     result = branch_and_bound(problem, {"mass": 1.0})
     assert best in result.unresolved
     assert result.solution is not None and result.integers != best
@@ -183,8 +193,7 @@ def test_an_integer_choice_no_start_solves_is_counted(monkeypatch):
 def test_a_failed_cold_start_is_retried_from_other_drums(monkeypatch):
     study = member(SLOT_MILLING[1], m_max=6, n_max=6)
     problem = SizingProblem(study, study.objective[:1])
-    failing = _Failing(problem, lambda kw, sol: kw.get("start") is None)
-    monkeypatch.setattr(problem, "solve", failing)
+    failing = _fail(monkeypatch, problem, lambda kw, sol: kw.get("start") is None)
     result = branch_and_bound(problem, {"mass": 1.0})
     assert result.retried >= 1 and result.solution is not None
     assert result.solution.f * problem.objective_scale[0] == pytest.approx(brute_force(study).value, rel=2e-6)
@@ -213,6 +222,28 @@ def test_a_node_inside_a_box_found_infeasible_is_not_solved_again():
     assert record.solves > solves
 
 
+def test_a_child_newton_cannot_take_is_proven_infeasible_by_the_elastic_problem_alone():
+    """A child of branch-and-bound that Newton does not verify from its parent's solution is
+    checked by the elastic problem first: an infeasible child costs that one solve (no Ipopt
+    solve that fails first), a feasible one reaches its optimum (a cold solve's, to 1e-8)."""
+    from trenchopt.sizing.integer import INFEASIBLE, IntegerOptimum, solve_node
+
+    from sizing_studies import reference
+
+    problem = SizingProblem(reference(), ("mass",))
+    parent = problem.solve({"mass": 1.0})
+    infeasible, feasible = {"m": (1, 2), "n": (1, 3)}, {"m": (1, 9), "n": (2, 20)}
+    assert problem.solve({"mass": 1.0}, box=infeasible).status == INFEASIBLE  # the reference, cold
+    record = IntegerOptimum(None, {})
+    child = solve_node(problem, record, parent, elastic_first=True, weights={"mass": 1.0}, box=infeasible)
+    assert child.status == INFEASIBLE and not child.success
+    assert record.solves == 1 and INFEASIBLE not in record.statuses  # the elastic solve alone
+    cold = problem.solve({"mass": 1.0}, box=feasible)
+    record = IntegerOptimum(None, {})
+    child = solve_node(problem, record, parent, elastic_first=True, weights={"mass": 1.0}, box=feasible)
+    assert cold.success and child.success and child.f == pytest.approx(cold.f, rel=1e-8)
+
+
 @pytest.mark.parametrize("seed", [3, 9])
 def test_an_interval_of_r_whose_root_fails_is_still_searched(monkeypatch, seed):
     """The root in the interval of R that holds the optimum fails without proving anything: the
@@ -232,8 +263,7 @@ def test_an_interval_of_r_whose_root_fails_is_still_searched(monkeypatch, seed):
         box = kw.get("box") or {}
         return box.get("R") == region and all(box.get(k) == v for k, v in whole.items()) and not kw.get("elastic")
 
-    failing = _Failing(problem, its_root)
-    monkeypatch.setattr(problem, "solve", failing)
+    failing = _fail(monkeypatch, problem, its_root)
     result = branch_and_bound(problem, {"mass": 1.0})
     assert failing.failed >= 1 and not result.unresolved
     assert result.solution.f * problem.objective_scale[0] == pytest.approx(expected.value, rel=2e-6)

@@ -365,12 +365,11 @@ def test_every_solve_of_a_robust_optimum_is_counted_with_its_status(route, monke
     """The route's sizing adds the solves of its stages at the chosen machine to the search's:
     both the count and the statuses, against the calls of SizingProblem.solve themselves (the
     statuses had been left out, and added up to 11 of 14 solves)."""
-    from trenchopt.sizing.problem import SizingProblem
     from trenchopt.sizing.robust import robust_optimize
 
-    calls = []
-    real = SizingProblem.solve
-    monkeypatch.setattr(SizingProblem, "solve", lambda self, *a, **kw: calls.append(1) or real(self, *a, **kw))
+    from sizing_studies import counted_solves
+
+    calls = counted_solves(monkeypatch)
     result = robust_optimize(_small_route(route))
     assert result.solver["solves"] == len(calls) > 0
     assert sum(result.solver["statuses"].values()) == len(calls)

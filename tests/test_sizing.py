@@ -12,7 +12,7 @@ from trenchopt.cli import main
 from trenchopt.sizing.problem import SizingProblem
 from trenchopt.sizing.solve import check, optimize
 
-from sizing_studies import REFERENCE, given_law, least_power, reference
+from sizing_studies import REFERENCE, counted_solves, given_law, least_power, reference
 
 G = 9.80665
 
@@ -273,12 +273,8 @@ def test_a_warm_node_solve_stopped_at_its_limit_gives_the_unlimited_verdict(monk
 def test_every_solve_is_counted_with_its_status(monkeypatch):
     """The solver statistics count each solve once with its status, the lexicographic polish and
     the first objective's re-solve included, and an infeasible study's diagnosis (a reviewer
-    adds the statuses up to the solves): against the calls of SizingProblem.solve themselves."""
-    from trenchopt.sizing.problem import SizingProblem
-
-    calls = []
-    real = SizingProblem.solve
-    monkeypatch.setattr(SizingProblem, "solve", lambda self, *a, **kw: calls.append(1) or real(self, *a, **kw))
+    adds the statuses up to the solves): against the solves counted independently."""
+    calls = counted_solves(monkeypatch)
     for study in (reference(), reference().with_limits(vdot_required=0.05)):
         calls.clear()
         result = optimize(study)
@@ -299,9 +295,7 @@ def test_a_diagnosis_that_runs_its_own_elastic_search_counts_it(monkeypatch):
     assert failed.infeasible
     before = {"method": "branch_and_bound", "nodes": 0, "statuses": {}}
     failed.add_to(before)
-    calls = []
-    real = SizingProblem.solve
-    monkeypatch.setattr(SizingProblem, "solve", lambda self, *a, **kw: calls.append(1) or real(self, *a, **kw))
+    calls = counted_solves(monkeypatch)
     result = diagnose(problem, study, "branch_and_bound", before, failed)
     assert result.status == "infeasible"
     assert result.solver["solves"] == failed.solves + len(calls)

@@ -78,7 +78,7 @@ def integer_names(problem: SizingProblem) -> tuple[str, ...]:
 
 
 def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolution | None, thorough: bool = False,
-               limit: bool = False, **kw) -> NLPSolution:
+               limit: bool = False, elastic_first: bool = False, **kw) -> NLPSolution:
     """A solve started from `start`.
 
     Infeasible: checked by the elastic problem from the same start (the least total relaxation
@@ -96,10 +96,28 @@ def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolutio
     took 105 to prove so), and the elastic problem decides that sooner. Where the elastic problem
     finds the node feasible after all, the solve runs again from the same start without the
     limit: the same solve, and the same result, as had it not been limited. Other cold solves
-    (enumeration's, the last resort) are not limited."""
+    (enumeration's, the last resort) are not limited.
+
+    elastic_first (a child of branch-and-bound, from its parent): where Newton does not verify
+    the child's optimum from the parent's, the elastic problem is solved first: a relaxation is
+    needed, so the child is infeasible (the verdict of the limited solve above, without the
+    Ipopt solve that fails first: 12 ms of the 17 each infeasible child cost, and nearly every
+    child that Newton could not take was infeasible along the exact reference front); or none
+    is, and the point it found starts the solve, as above."""
+    check = None  # the elastic problem from the same start, solved once
+    if elastic_first and start is not None and not thorough and not kw.get("elastic") and not kw.get("sliver"):
+        quick = problem.newton_solve(kw["weights"], start, fixed=kw.get("fixed"), box=kw.get("box"), eps=kw.get("eps"))
+        if quick is not None:
+            return record.record(quick)
+        check = record.record(problem.solve(start=start, hot=False, **{**kw, "elastic": True}))
+        if _relaxation_needed(problem, check):
+            return replace(check, success=False, status=INFEASIBLE)
+        if check.success:
+            alt = record.record(problem.solve(start=check, hot=False, **kw))
+            if alt.success:
+                return alt
     limited = (start is not None or limit) and not kw.get("elastic")
     sol = record.record(problem.solve(start=start, max_iter=WARM_ITERATIONS if limited else None, **kw))
-    check = None  # the elastic problem from the same start, solved once
     if limited and sol.status == ITERATION_LIMIT:
         check = record.record(problem.solve(start=start, hot=False, **{**kw, "elastic": True}))
         if not thorough and _relaxation_needed(problem, check):
@@ -391,7 +409,8 @@ class _Nodes:
             for known, verdict in self.infeasible:
                 if self._inside(where, known):
                     return verdict
-        sol = solve_node(self.problem, self.record, start, thorough, limit, fixed=fixed, box=box, **self.kw)
+        sol = solve_node(self.problem, self.record, start, thorough, limit, elastic_first=not root, fixed=fixed,
+                         box=box, **self.kw)
         if sol.success:
             self.feasible.append(sol)
             self.infeasible = [(b, v) for b, v in self.infeasible if not self._holds(b, sol)]

@@ -395,13 +395,10 @@ class SizingProblem:
         # in a sliver Newton is not tried first: it starts on the earlier stage's optimum, a
         # degenerate vertex, and ended there on multipliers of the wrong sign in 61 of 66
         # slivers along the exact reference front and in all of optimize's (0.8 ms each)
-        if warm and not is_elastic and self.newton and not sliver:
-            kkt = self._kkt().solve(start.z[: self.n_vars], start.lam_g, start.lam_x, lbz, ubz, lbg, ubg, args["p"])
-            check_interrupted()  # CasADi's function calls swallow a Ctrl-C too
-            if kkt is not None:
-                return NLPSolution(kkt.z, kkt.lam_g, kkt.lam_x, kkt.f, NEWTON_STATUS, True, kkt.iterations,
-                                   time.perf_counter() - t0, method="newton",
-                                   callback_time=self._newton.eval_time - evaluated)
+        if warm and not is_elastic and not sliver:
+            quick = self._newton_from(start, lbz, ubz, lbg, ubg, args["p"])
+            if quick is not None:
+                return quick
             # the active set changed beyond what Newton mends: Ipopt from the point alone, with
             # its default barrier (measured 1.5 times as fast here as a start with the
             # multipliers; a sliver keeps the warm start: 1.8 times slower without it)
@@ -427,6 +424,25 @@ class SizingProblem:
         if self._newton is not None:
             result.callback_time += self._newton.eval_time - evaluated
         return result
+
+    def newton_solve(self, weights: Mapping[str, float], start: NLPSolution, *, fixed=None, box=None,
+                     eps: Mapping[str, float] | None = None) -> NLPSolution | None:
+        """The warm re-solve of ``solve`` by Newton alone (no Ipopt after it): its verified KKT
+        point near `start`, or None where Newton does not verify one (or is off)."""
+        lbz, ubz = self.bounds(fixed, box, self.p0)
+        lbg, ubg = self._row_bounds(eps)
+        return self._newton_from(start, lbz, ubz, lbg, ubg, np.concatenate([self.p0, self._weights(weights)]))
+
+    def _newton_from(self, start: NLPSolution, lbz, ubz, lbg, ubg, p) -> NLPSolution | None:
+        if not self.newton or start.elastic:
+            return None
+        t0, evaluated = time.perf_counter(), self._kkt().eval_time
+        kkt = self._kkt().solve(start.z[: self.n_vars], start.lam_g, start.lam_x, lbz, ubz, lbg, ubg, p)
+        check_interrupted()  # CasADi's function calls swallow a Ctrl-C too
+        if kkt is None:
+            return None
+        return NLPSolution(kkt.z, kkt.lam_g, kkt.lam_x, kkt.f, NEWTON_STATUS, True, kkt.iterations,
+                           time.perf_counter() - t0, method="newton", callback_time=self._kkt().eval_time - evaluated)
 
     def stationary(self, weights: Mapping[str, float], start: NLPSolution, *, fixed=None,
                    eps: Mapping[str, float] | None = None) -> NLPSolution | None:
