@@ -332,18 +332,24 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             first = node(first_start, fixed=dict(incumbent))
             if first.success and first.f < best - _tie(best):
                 best, result.solution, result.integers = first.f, first, dict(incumbent)
-    heap = ([(b.f, next(counter), root, None, b, region) for b, region in basins]
-            or [(-math.inf, next(counter), root, None, failure, {})])
+    # a child's check against the earlier stage (`earlier`) starts where its parent's check
+    # ended, the roots' children's from the earlier stage's optimum (`start`): a solve of the
+    # same objective, which Newton mostly takes, where from the parent's solution of this
+    # stage's objective it mostly could not (anchor 0 of the exact reference front 106 -> 60 ms)
+    heap = ([(b.f, next(counter), root, None, b, region, start) for b, region in basins]
+            or [(-math.inf, next(counter), root, None, failure, {}, start)])
     while heap:
-        bound, _, box, parent, presolved, region = heapq.heappop(heap)
+        bound, _, box, parent, presolved, region, checked = heapq.heappop(heap)
         if bound >= best - _tie(best):
             continue
         fixed = {k: lo for k, (lo, hi) in box.items() if lo == hi}
         free = {k: b for k, b in box.items() if b[0] != b[1]}
-        if earlier is not None and presolved is None and _exceeds_earlier(problem, result, earlier, parent, elastic,
-                                                                          fixed=fixed, box={**free, **region}):
-            result.nodes += 1
-            continue  # pruned: infeasible (nothing in the box meets the earlier stage's optimum)
+        if earlier is not None and presolved is None:
+            exceeds, checked = _exceeds_earlier(problem, result, earlier, checked or parent, elastic, fixed=fixed,
+                                                box={**free, **region})
+            if exceeds:
+                result.nodes += 1
+                continue  # pruned: infeasible (nothing in the box meets the earlier stage's optimum)
         sol = presolved if presolved is not None else node(parent, fixed=fixed, box={**free, **region})
         result.nodes += 1
         if not sol.success:
@@ -356,7 +362,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             lo, hi = free[k]
             mid = math.floor(0.5 * (lo + hi))
             for child in ((lo, mid), (mid + 1, hi)):
-                heapq.heappush(heap, (bound, next(counter), {**box, k: child}, parent, None, region))
+                heapq.heappush(heap, (bound, next(counter), {**box, k: child}, parent, None, region, checked))
             continue
         if sol.f >= best - _tie(best):
             continue
@@ -377,7 +383,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         v = values[k]
         for child in ((lo, math.floor(v)), (math.ceil(v), hi)):
             if child[0] <= child[1]:
-                heapq.heappush(heap, (sol.f, next(counter), {**box, k: child}, sol, None, region))
+                heapq.heappush(heap, (sol.f, next(counter), {**box, k: child}, sol, None, region, checked))
     return result
 
 
@@ -507,14 +513,15 @@ def _off_region_edge(solve, problem: SizingProblem, sol: NLPSolution, region: tu
     return whole if whole.success and whole.f <= sol.f + _tie(sol.f) else sol
 
 
-def _exceeds_earlier(problem, result, earlier, start, elastic, **box) -> bool:
-    """The box holds no point within an earlier stage's limit: that stage's objective,
-    minimised on it under that stage's bounds, stays above the limit, or is infeasible."""
+def _exceeds_earlier(problem, result, earlier, start, elastic, **box) -> tuple[bool, NLPSolution | None]:
+    """Whether the box holds no point within an earlier stage's limit (that stage's objective,
+    minimised on it under that stage's bounds, stays above the limit, or is infeasible), and
+    that minimum's solution (None where it failed): where the checks of the box's children start."""
     name, eps, limit = earlier
     check = solve_node(problem, result, start, weights={name: 1.0}, eps=eps, elastic=elastic, **box)
     if check.success:
-        return check.f > limit + _tie(limit)
-    return check.status == INFEASIBLE
+        return check.f > limit + _tie(limit), check
+    return check.status == INFEASIBLE, None
 
 
 def _record_root(result: IntegerOptimum, key, sol: NLPSolution) -> None:
