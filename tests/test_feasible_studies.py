@@ -184,7 +184,7 @@ def test_an_integer_choice_no_start_solves_is_counted(monkeypatch):
         on = all(abs(sol.z[problem.index(k)] * problem.scale[problem.index(k)] - v) < 1e-9 for k, v in best.items())
         return kw.get("fixed") == best or on
 
-    failing = _fail(monkeypatch, problem, at_best)
+    _fail(monkeypatch, problem, at_best)
     result = branch_and_bound(problem, {"mass": 1.0})
     assert best in result.unresolved
     assert result.solution is not None and result.integers != best
@@ -195,7 +195,7 @@ def test_a_failed_cold_start_is_retried_from_other_drums(monkeypatch):
     problem = SizingProblem(study, study.objective[:1])
     failing = _fail(monkeypatch, problem, lambda kw, sol: kw.get("start") is None)
     result = branch_and_bound(problem, {"mass": 1.0})
-    assert result.retried >= 1 and result.solution is not None
+    assert failing.failed >= 1 and result.retried >= 1 and result.solution is not None
     assert result.solution.f * problem.objective_scale[0] == pytest.approx(brute_force(study).value, rel=2e-6)
 
 
