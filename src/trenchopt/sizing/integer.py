@@ -98,31 +98,32 @@ def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolutio
     limit: the same solve, and the same result, as had it not been limited. Other cold solves
     (enumeration's, the last resort) are not limited.
 
-    elastic_first (a child of branch-and-bound, from its parent): where Newton does not verify
-    the child's optimum from the parent's, the elastic problem is solved first: a relaxation is
-    needed, so the child is infeasible (the verdict of the limited solve above, without the
-    Ipopt solve that fails first: 12 ms of the 17 each infeasible child cost, and nearly every
-    child that Newton could not take was infeasible along the exact reference front); or none
-    is, and the point it found starts the solve, as above."""
+    elastic_first (a child of branch-and-bound, from its parent; with Newton on): where Newton
+    does not verify the child's optimum from the parent's, the elastic problem is solved first:
+    a relaxation is needed, so the child is infeasible (the verdict of the limited solve above,
+    without the Ipopt solve that fails first: 12 ms of the 17 each infeasible child cost, and
+    nearly every child that Newton could not take was infeasible along the exact reference
+    front); or none is, and the child is solved as it would have been (Ipopt from the parent's
+    point), the check kept for the steps above."""
     check = None  # the elastic problem from the same start, solved once
-    if elastic_first and start is not None and not thorough and not kw.get("elastic") and not kw.get("sliver"):
+    tried = False  # Newton was tried from `start` and did not verify (elastic_first): not again below
+    if (elastic_first and problem.newton and start is not None and not thorough and not kw.get("elastic")
+            and not kw.get("sliver")):
         quick = problem.newton_solve(kw["weights"], start, fixed=kw.get("fixed"), box=kw.get("box"), eps=kw.get("eps"))
         if quick is not None:
             return record.record(quick)
         check = record.record(problem.solve(start=start, hot=False, **{**kw, "elastic": True}))
         if _relaxation_needed(problem, check):
             return replace(check, success=False, status=INFEASIBLE)
-        if check.success:
-            alt = record.record(problem.solve(start=check, hot=False, **kw))
-            if alt.success:
-                return alt
+        tried = True
     limited = (start is not None or limit) and not kw.get("elastic")
-    sol = record.record(problem.solve(start=start, max_iter=WARM_ITERATIONS if limited else None, **kw))
+    sol = record.record(problem.solve(start=start, hot=not tried, max_iter=WARM_ITERATIONS if limited else None,
+                                      **kw))
     if limited and sol.status == ITERATION_LIMIT:
-        check = record.record(problem.solve(start=start, hot=False, **{**kw, "elastic": True}))
+        check = check or record.record(problem.solve(start=start, hot=False, **{**kw, "elastic": True}))
         if not thorough and _relaxation_needed(problem, check):
             return replace(sol, status=INFEASIBLE)  # infeasible: this verdict, sooner
-        sol = record.record(problem.solve(start=start, **kw))  # as though never limited
+        sol = record.record(problem.solve(start=start, hot=not tried, **kw))  # as though never limited
     if sol.success:
         return sol
     if sol.status == INFEASIBLE:

@@ -395,7 +395,7 @@ class SizingProblem:
         # in a sliver Newton is not tried first: it starts on the earlier stage's optimum, a
         # degenerate vertex, and ended there on multipliers of the wrong sign in 61 of 66
         # slivers along the exact reference front and in all of optimize's (0.8 ms each)
-        if warm and not is_elastic and not sliver:
+        if warm and not is_elastic and self.newton and not sliver:
             quick = self._newton_from(start, lbz, ubz, lbg, ubg, args["p"])
             if quick is not None:
                 return quick
