@@ -57,20 +57,23 @@ def least_power() -> Study:
 
 def counted_solves(monkeypatch) -> list:
     """A list that grows by one at every solve of any SizingProblem from here on: each call of
-    SizingProblem.solve, and each Newton-alone re-solve that verifies (one that does not is no
-    solve: the solve after it is) -- the independent count a result's solver statistics are
-    held to."""
+    SizingProblem.solve, and each Newton-alone re-solve or first-order check that verifies its
+    point (one that does not is no solve: the solve after it is) -- the independent count a
+    result's solver statistics are held to."""
     from trenchopt.sizing.problem import SizingProblem
 
     calls = []
-    solve, newton = SizingProblem.solve, SizingProblem.newton_solve
+    solve = SizingProblem.solve
 
-    def counted_newton(self, *a, **kw):
-        sol = newton(self, *a, **kw)
-        if sol is not None:
-            calls.append(1)
-        return sol
+    def counted(method):
+        def call(self, *a, **kw):
+            sol = method(self, *a, **kw)
+            if sol is not None:
+                calls.append(1)
+            return sol
+        return call
 
     monkeypatch.setattr(SizingProblem, "solve", lambda self, *a, **kw: calls.append(1) or solve(self, *a, **kw))
-    monkeypatch.setattr(SizingProblem, "newton_solve", counted_newton)
+    for name in ("newton_solve", "stationary"):
+        monkeypatch.setattr(SizingProblem, name, counted(getattr(SizingProblem, name)))
     return calls

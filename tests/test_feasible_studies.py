@@ -193,7 +193,13 @@ def test_an_integer_choice_no_start_solves_is_counted(monkeypatch):
 def test_a_failed_cold_start_is_retried_from_other_drums(monkeypatch):
     study = member(SLOT_MILLING[1], m_max=6, n_max=6)
     problem = SizingProblem(study, study.objective[:1])
-    failing = _fail(monkeypatch, problem, lambda kw, sol: kw.get("start") is None)
+    others = problem.alternative_starts()
+
+    def cold(kw, sol):  # from the study's start, or an interval's middle (a start without multipliers)
+        start = kw.get("start")
+        return start is None or (len(start.lam_g) == 0 and not any(start is s for s in others))
+
+    failing = _fail(monkeypatch, problem, cold)
     result = branch_and_bound(problem, {"mass": 1.0})
     assert failing.failed >= 1 and result.retried >= 1 and result.solution is not None
     assert result.solution.f * problem.objective_scale[0] == pytest.approx(brute_force(study).value, rel=2e-6)
@@ -242,6 +248,31 @@ def test_a_child_newton_cannot_take_is_proven_infeasible_by_the_elastic_problem_
     record = IntegerOptimum(None, {})
     child = solve_node(problem, record, parent, elastic_first=True, weights={"mass": 1.0}, box=feasible)
     assert cold.success and child.success and child.f == pytest.approx(cold.f, rel=1e-8)
+
+
+def test_a_relaxation_on_an_integer_choice_is_its_optimum_where_it_meets_its_first_order_conditions():
+    """A relaxation whose integers lie within INTEGRAL of a choice, put on them exactly, is the
+    choice's optimum where it meets the choice's first-order conditions (no solve at the
+    choice): against Ipopt's own solve there; a point that does not meet them is refused."""
+    from dataclasses import replace
+
+    from trenchopt.sizing.integer import IntegerOptimum, _stationary_at
+
+    from sizing_studies import reference
+
+    problem = SizingProblem(reference(), ("mass",))
+    choice = {"m": 15, "n": 10}
+    own = problem.solve({"mass": 1.0}, fixed=choice)
+    z = own.z.copy()
+    for k in choice:  # a relaxation's integers, a hair off the choice
+        z[problem.index(k)] *= 1 + 1e-9
+    record = IntegerOptimum(None, {})
+    found = _stationary_at(problem, record, replace(own, z=z), choice, {"mass": 1.0}, None)
+    assert found is not None and record.solves == 1
+    assert found.f == pytest.approx(own.f, rel=1e-9)
+    assert all(found.z[problem.index(k)] * problem.scale[problem.index(k)] == v for k, v in choice.items())
+    cold = replace(own, z=problem.start_from(choice).z)
+    assert _stationary_at(problem, IntegerOptimum(None, {}), cold, choice, {"mass": 1.0}, None) is None
 
 
 @pytest.mark.parametrize("seed", [3, 9])
