@@ -193,13 +193,7 @@ def test_an_integer_choice_no_start_solves_is_counted(monkeypatch):
 def test_a_failed_cold_start_is_retried_from_other_drums(monkeypatch):
     study = member(SLOT_MILLING[1], m_max=6, n_max=6)
     problem = SizingProblem(study, study.objective[:1])
-    others = problem.alternative_starts()
-
-    def cold(kw, sol):  # from the study's start, or an interval's middle (a start without multipliers)
-        start = kw.get("start")
-        return start is None or (len(start.lam_g) == 0 and not any(start is s for s in others))
-
-    failing = _fail(monkeypatch, problem, cold)
+    failing = _fail(monkeypatch, problem, lambda kw, sol: kw.get("start") is None)
     result = branch_and_bound(problem, {"mass": 1.0})
     assert failing.failed >= 1 and result.retried >= 1 and result.solution is not None
     assert result.solution.f * problem.objective_scale[0] == pytest.approx(brute_force(study).value, rel=2e-6)

@@ -201,10 +201,9 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     """Where the root of a search is solved from, each with its region of the drum radius (a
     box on R, or {} for the whole range) and the key its solution is kept under in
     IntegerOptimum.roots (False: not kept): the given start and a front's other anchors on the
-    whole range, then each of R_REGIONS log-spaced intervals of R (key: the interval), from its
-    cold start (``SizingProblem.region_start``: R at the interval's middle) or, where the start
-    carries roots (``start.roots``: the previous point of a front, or the stage before in a
-    lexicographic search), from where that root ended. The
+    whole range, then each of R_REGIONS log-spaced intervals of R (key: the interval), from the
+    cold start or, where the start carries roots (``start.roots``: the previous point of a
+    front, or the stage before in a lexicographic search), from where that root ended. The
     physics has more than one basin in R (two on the reference study, R near 0.17 m and
     0.25 m) and a start can land in the worse one at the root and in every node below it: in
     the random family (studies/random_family.py), branch-and-bound without the regions missed
@@ -222,7 +221,7 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     of R whose root is carried, that root starts the interval's tree, which holds the optimum:
     the optimum and the anchors are no roots of their own (each was one more sliver solve;
     optimize on the reference study 27 -> 24 ms; both stages equal enumeration as before). An
-    interval whose earlier root failed without proof is solved from its cold start, as always.
+    interval whose earlier root failed without proof is solved from the cold start, as always.
 
     A front's other anchors start the whole range from where their root ended at the previous
     point (key AnchorRoot(k), carried as the regions' are), else from the anchor itself: from
@@ -232,8 +231,7 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     """
     before = (start.roots if start is not None else None) or {}
     regions = r_regions(problem)
-    in_regions = [(before.get(region) or problem.region_start(region), {"R": region}, region)
-                  for region in regions if region not in empty_regions]
+    in_regions = [(before.get(region), {"R": region}, region) for region in regions if region not in empty_regions]
     if sliver and start is not None and _in_carried_region(problem, start, before):
         return in_regions
     if start is None:
@@ -282,7 +280,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     relaxation bounds its subtree where Ipopt finds the relaxation's global optimum, which the
     tests check against enumeration. Children start from their parent's solution; the root is
     solved from every one of ``root_starts`` (the given start, a front's anchors, and each
-    interval of R from its cold start or from where the earlier root there ended), so that
+    interval of R from the cold start or from where the earlier root there ended), so that
     neither the cold start nor a warm start carried along a front holds the search in a basin
     that is not the best. `incumbent`: an integer choice solved first
     (a front's previous point, from `start` and from the root's solution), whose value prunes

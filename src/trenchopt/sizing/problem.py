@@ -272,14 +272,6 @@ class SizingProblem:
         view.__dict__.pop("_alternatives", None)
         return view
 
-    def region_start(self, region: tuple[float, float]) -> NLPSolution:
-        """The cold start of an interval (lo, hi) of the drum radius: the study's start with R at
-        the interval's geometric middle and the exit angles tied to it (the study's own start,
-        clipped into the interval, sits on an edge with its exit angle off its tie: at the
-        production front's first anchor, 0.01245 m^3/s, the four cold roots took 75 Ipopt
-        iterations from there and 56 from the middles; in the reference optimum's, 64 and 59)."""
-        return self.start_from({"R": math.sqrt(region[0] * region[1])})
-
     def alternative_starts(self) -> tuple[NLPSolution, ...]:
         """Starts other than the study's own, for a solve that failed from it: drums across the
         radius range (the radius is what separates the problem's basins), cached."""
@@ -397,7 +389,7 @@ class SizingProblem:
             ubz = np.concatenate([ubz, slack_ub])
             x0 = np.concatenate([x0, np.clip(slack0, 0.0, slack_ub)])
         args = dict(lbx=lbz, ubx=ubz, lbg=lbg, ubg=ubg, p=np.concatenate([p, w]), x0=x0)
-        warm = start is not None and hot and start.elastic == is_elastic and len(start.lam_g) > 0
+        warm = start is not None and hot and start.elastic == is_elastic
         t0 = time.perf_counter()
         evaluated = self._newton.eval_time if self._newton is not None else 0.0
         # in a sliver Newton is not tried first: it starts on the earlier stage's optimum, a
