@@ -225,48 +225,56 @@ def test_a_node_inside_a_box_found_infeasible_is_not_solved_again():
 def test_a_child_newton_cannot_take_is_proven_infeasible_by_the_elastic_problem_alone():
     """A child of branch-and-bound that Newton does not verify from its parent's solution is
     checked by the elastic problem first: an infeasible child costs that one solve (no Ipopt
-    solve that fails first), a feasible one reaches its optimum (a cold solve's, to 1e-8)."""
+    solve that fails first); a feasible one then the solve it always had, Ipopt from the
+    parent's point, to its optimum (a cold solve's, to 1e-8)."""
     from trenchopt.sizing.integer import INFEASIBLE, IntegerOptimum, solve_node
 
     from sizing_studies import reference
 
     problem = SizingProblem(reference(), ("mass",))
     parent = problem.solve({"mass": 1.0})
-    infeasible, feasible = {"m": (1, 2), "n": (1, 3)}, {"m": (1, 9), "n": (2, 20)}
+    infeasible, feasible = {"m": (1, 2), "n": (1, 3)}, {"m": (1, 9), "n": (12, 20)}
     assert problem.solve({"mass": 1.0}, box=infeasible).status == INFEASIBLE  # the reference, cold
     record = IntegerOptimum(None, {})
     child = solve_node(problem, record, parent, elastic_first=True, weights={"mass": 1.0}, box=infeasible)
     assert child.status == INFEASIBLE and not child.success
     assert record.solves == 1 and INFEASIBLE not in record.statuses  # the elastic solve alone
+    assert problem.newton_solve({"mass": 1.0}, parent, box=feasible) is None  # the path under test
     cold = problem.solve({"mass": 1.0}, box=feasible)
     record = IntegerOptimum(None, {})
     child = solve_node(problem, record, parent, elastic_first=True, weights={"mass": 1.0}, box=feasible)
     assert cold.success and child.success and child.f == pytest.approx(cold.f, rel=1e-8)
+    assert record.solves == 2 and record.statuses == {"Solve_Succeeded": 2}  # the elastic check, then Ipopt
 
 
 def test_a_relaxation_on_an_integer_choice_is_its_optimum_where_it_meets_its_first_order_conditions():
     """A relaxation whose integers lie within INTEGRAL of a choice, put on them exactly, is the
     choice's optimum where it meets the choice's first-order conditions (no solve at the
-    choice): against Ipopt's own solve there; a point that does not meet them is refused."""
+    choice). The case of the reference optimum's second stage: the least T_act within a sliver
+    of the least mass, relaxed on a box whose corner is the choice, lands 5e-8 off it; against
+    Ipopt's own solve of that stage at the choice. A point that does not meet them is refused."""
     from dataclasses import replace
 
-    from trenchopt.sizing.integer import IntegerOptimum, _stationary_at
+    from trenchopt.sizing.integer import IntegerOptimum, _Nodes, _stationary_at
 
     from sizing_studies import reference
 
-    problem = SizingProblem(reference(), ("mass",))
+    problem = SizingProblem(reference(), ("mass", "T_act"))
     choice = {"m": 15, "n": 10}
-    own = problem.solve({"mass": 1.0}, fixed=choice)
-    z = own.z.copy()
-    for k in choice:  # a relaxation's integers, a hair off the choice
-        z[problem.index(k)] *= 1 + 1e-9
+    least = problem.solve({"mass": 1.0}, fixed=choice)
+    eps = {"mass": least.f * problem.objective_scale[0] * (1 + 1e-8)}
+    relaxed = problem.solve({"T_act": 1.0}, box={"m": (1, 15), "n": (1, 10)}, eps=eps, start=least, sliver=True)
+    off = [abs(relaxed.z[problem.index(k)] * problem.scale[problem.index(k)] - v) for k, v in choice.items()]
+    assert relaxed.success and all(0 < d <= 1e-6 for d in off)  # within INTEGRAL, not on the choice
+    own = problem.solve({"T_act": 1.0}, fixed=choice, eps=eps, start=relaxed, sliver=True)
     record = IntegerOptimum(None, {})
-    found = _stationary_at(problem, record, replace(own, z=z), choice, {"mass": 1.0}, None)
-    assert found is not None and record.solves == 1
-    assert found.f == pytest.approx(own.f, rel=1e-9)
+    node = _Nodes(problem, record, weights={"T_act": 1.0})
+    found = _stationary_at(problem, node, record, relaxed, choice, {"T_act": 1.0}, eps)
+    assert found is not None and record.solves == 1 and node.feasible == [found]
+    assert own.success and found.f == pytest.approx(own.f, rel=1e-8)
     assert all(found.z[problem.index(k)] * problem.scale[problem.index(k)] == v for k, v in choice.items())
     cold = replace(own, z=problem.start_from(choice).z)
-    assert _stationary_at(problem, IntegerOptimum(None, {}), cold, choice, {"mass": 1.0}, None) is None
+    assert _stationary_at(problem, node, IntegerOptimum(None, {}), cold, choice, {"T_act": 1.0}, eps) is None
 
 
 @pytest.mark.parametrize("seed", [3, 9])

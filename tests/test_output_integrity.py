@@ -277,7 +277,9 @@ def _checkpoint(path, study, resume=False, restart=False):
 def _header(study):
     from trenchopt import __version__
 
-    return {"trenchopt_front": 2, "study_hash": study.hash, "objectives": ["mass", "-vdot"], "points": 4,
+    from trenchopt.pareto import FORMAT
+
+    return {"trenchopt_front": FORMAT, "study_hash": study.hash, "objectives": ["mass", "-vdot"], "points": 4,
             "refine": [0, REFINE_RESOLUTION],
             "version": __version__}
 
@@ -330,11 +332,13 @@ def test_every_refusal_names_a_flag_that_gets_past_it(tmp_path, reference_study,
                 _checkpoint(path, reference_study, resume=flag == "--resume", restart=flag == "--restart")
 
 
-def test_a_checkpoint_of_the_earlier_format_is_not_resumed(tmp_path, reference_study, checked):
-    """Format 1 did not record the roots from the other anchors, so its points would start the
-    next ones differently from the run that wrote them: refused, with the way past it."""
+@pytest.mark.parametrize("earlier", [1, 2])
+def test_a_checkpoint_of_an_earlier_format_is_not_resumed(tmp_path, reference_study, checked, earlier):
+    """Format 1 did not record the roots from the other anchors, format 2 solved its points in
+    another order (before the skeleton), so their points would start the next ones differently
+    from the run that wrote them: refused, with the way past it."""
     path = tmp_path / "checkpoint.jsonl"
-    _write_lines(path, [{**_header(reference_study), "trenchopt_front": 1}, _entry(0, checked)])
+    _write_lines(path, [{**_header(reference_study), "trenchopt_front": earlier}, _entry(0, checked)])
     with pytest.raises(InputError, match="records an unfinished sweep of another study or front .*--restart"):
         _checkpoint(path, reference_study, resume=True)
 

@@ -232,38 +232,40 @@ def test_a_front_on_two_worker_processes_is_the_serial_front():
 
 def test_each_chain_starts_from_the_nearest_point_solved_before_it_not_from_an_anchor(monkeypatch):
     """The skeleton: the first point of each chain of the sweep (SEGMENT points) is solved
-    first, in order, from the nearest point solved before it -- the chain before's first point,
-    or a grid end (the anchor restated, with this front's own multipliers) -- never from an
-    anchor half the front away; the rest of each chain walks from its first point."""
+    first, in order, from the nearest point solved before it -- the chain before's first
+    point, where that is nearer than an anchor (whose solution the grid ends share) -- then
+    the rest of each chain walks on from its first point, each point from the one before, its
+    integers the first incumbent."""
     import trenchopt.pareto as pareto
 
-    study = reference().with_limits(vdot_required=0.01245).fix("m", 15).fix("n", 6)
-    calls, made = [], {}  # (eps, start) of each point solved; the solution each eps gave
+    study = reference().with_limits(vdot_required=0.01245)
+    calls, made = [], {}  # (eps, incumbent, start) of each point solved; the point each solution is of
     solve_point, restate = pareto._solve_point, pareto.restated
 
     def spied_point(problem, shared, eps, incumbent, start):
         r, sol = solve_point(problem, shared, eps, incumbent, start)
-        calls.append((eps, start))
+        calls.append((eps, incumbent, start))
         made[id(sol)] = eps
         return r, sol
 
-    def spied_restated(*args, eps, **kw):
+    def spied_restated(*args, eps, **kw):  # a grid end: its anchor's own solution
         point = restate(*args, eps=eps, **kw)
         made[id(point[1])] = eps
         return point
 
     monkeypatch.setattr(pareto, "_solve_point", spied_point)
     monkeypatch.setattr(pareto, "restated", spied_restated)
-    front = compute_front(study, ("mass", "-vdot"), 20, progress=False, refine=0)
-    grid = [e["-vdot"] for e in front.eps[2:]]  # the 20 grid points, as walked
-    assert len(grid) == 20 and pareto.SEGMENT == 8
-    started = [grid.index(made.get(id(start), {}).get("-vdot")) for _, start in calls]  # where each began
-    solved = [grid.index(eps["-vdot"]) for eps, _ in calls]
-    # grid point 0 (the anchor restated) begins chain 0; chains 1 and 2 begin at 8 and 16, solved
-    # before the rest: 8 from 0 (8 away; the far end 19 is 11 away), 16 from the far end (3 away)
-    assert solved[:2] == [8, 16] and started[:2] == [0, 19]
-    assert sorted(solved[2:]) == [j for j in range(1, 19) if j not in (8, 16)]
-    assert all(s == j - 1 for j, s in zip(solved[2:], started[2:]))  # the rest: each from the one before
+    front = compute_front(study, ("mass", "-vdot"), 34, progress=False, refine=0)
+    grid = [e["-vdot"] for e in front.eps[2:]]  # the 34 grid points, as walked
+    assert len(grid) == 34 and pareto.SEGMENT == 8
+    solved = [grid.index(eps["-vdot"]) for eps, _, _ in calls]
+    started = [grid.index(made[id(start)]["-vdot"]) for _, _, start in calls]  # where each began
+    # chains 0..7, 8..15, 16..23, 24..31, 32..33; 0 and 33 are the anchors restated
+    assert solved[:4] == [8, 16, 24, 32] and started[:4] == [0, 8, 16, 33]
+    assert sorted(solved[4:]) == [j for j in range(1, 32) if j % 8]
+    assert all(s == j - 1 for j, s in zip(solved[4:], started[4:]))  # the rest: each from the one before
+    for j, (_, incumbent, _) in zip(solved[4:], calls[4:]):  # with its integers (chain 0's second too)
+        assert incumbent == pareto._integers(study, front.results[2 + j - 1]) is not None
 
 
 @pytest.mark.slow

@@ -39,9 +39,9 @@ def _cut_and_resume(study, objectives, points, tmp_path, cuts, refine=None):
 
 @pytest.mark.parametrize("objectives", [("mass", "-vdot"), ("mass", "T_act")])
 def test_a_resumed_front_is_the_uninterrupted_front(tmp_path, objectives):
-    """Cut after k points (an anchor, the first sweep points, the middle, a refinement round) and
-    resume: every point starts as it did in one go (its neighbour's solution, multipliers
-    included, is read back)."""
+    """Cut after k points (the checkpoint's lines: the anchors, the grid ends restated, the
+    chains' first points, then the chains, then a refinement round) and resume: every point
+    starts as it did in one go (its neighbour's solution, multipliers included, is read back)."""
     _cut_and_resume(reference_front(objectives), objectives, 10, tmp_path, cuts=(1, 2, 3, 7, 13))
 
 

@@ -309,19 +309,14 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     # a grid point that bounds every other objective by an anchor's own value (the grid's ends
     # on a front of two objectives) has that anchor's optimum: restated, not searched again
     # (the far end was the dearest point of both reference fronts: 100 ms of branch-and-bound)
-    # (and each seeds the points beside it: its multipliers are this front's, an anchor's are not)
     for i, e in epss.items():
         k = _anchor_at(e, [results[k] for k in range(n_anchor)])
-        if k is None or k not in solutions:
-            continue
-        if i not in done:
+        if i not in done and k is not None and k in solutions:
             point = restated(study, objectives, solutions[k], _integers(study, results[k]) or {}, problem=problem,
                              eps=e, method=method, of=f"anchor {k} ({objectives[k]})")
-            if point is None:
-                continue
-            record.put(i, "sweep", e, *point)
-            done[i] = point
-        results[i], solutions[i] = done[i]
+            if point is not None:
+                record.put(i, "sweep", e, *point)
+                done[i] = point
     _run_chains(shared, [[(i, kinds[i], epss[i], done.get(i)) for i in chain] for chain in chains], seed,
                 "live" if order is not None else "skeleton", record, results, solutions, bar, workers, scheduler,
                 on_point)
@@ -407,8 +402,10 @@ def _run_chains(shared, chains, seed, seeds: str, record, results, solutions, ba
             finished(i, kind, eps, r, sol, fresh=True)
         if seeds == "live":
             return
-        chains = [points[1:] for points in chains if len(points) > 1]
-    cases = [(points, seed(points[0][0])) for points in chains]
+        cases = [(points[1:], _walked_on(shared[0], points[0][0], results, solutions, seed, points[1][0]))
+                 for points in chains if len(points) > 1]
+    else:
+        cases = [(points, seed(points[0][0])) for points in chains]
     serial = scheduler is None and ((workers or default_workers()) == 1 or len(cases) <= 1)
     if serial:  # in this process, each point recorded as it is solved
         for points, first in cases:
@@ -423,6 +420,15 @@ def _run_chains(shared, chains, seed, seeds: str, record, results, solutions, ba
             finished(i, kind, eps, r, sol, fresh=stored is None)
 
     run_cases(_chain_case, cases, shared=shared, workers=workers, scheduler=scheduler, on_outcome=recorded)
+
+
+def _walked_on(study: Study, first: int, results, solutions, seed, nxt: int):
+    """Where the rest of a chain starts: from its first point (its solution, and its integers
+    as the first incumbent), as every later point starts from the one before; from the nearest
+    solved point where the first failed."""
+    if results[first].success and first in solutions:
+        return _integers(study, results[first]), solutions[first]
+    return seed(nxt)
 
 
 def _chain_case(shared, case) -> list:
@@ -567,7 +573,8 @@ def _solution_from(data: dict) -> NLPSolution:
                        success=data["success"], iterations=data["iterations"], wall_time=0.0, roots=roots)
 
 
-FORMAT = 2  # of a front's checkpoint: 2 records each point's roots from the other anchors too
+FORMAT = 3  # of a front's checkpoint: 2 records each point's roots from the other anchors too; 3 the
+# skeleton's order (its points start from others than before: an earlier record would mix histories)
 _ENTRY_KEYS = {"index", "kind", "eps", "result", "nlp"}  # nlp: the point's NLP solution (warm starts)
 
 

@@ -100,11 +100,14 @@ def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolutio
 
     elastic_first (a child of branch-and-bound, from its parent; with Newton on): where Newton
     does not verify the child's optimum from the parent's, the elastic problem is solved first:
-    a relaxation is needed, so the child is infeasible (the verdict of the limited solve above,
-    without the Ipopt solve that fails first: 12 ms of the 17 each infeasible child cost, and
-    nearly every child that Newton could not take was infeasible along the exact reference
-    front); or none is, and the child is solved as it would have been (Ipopt from the parent's
-    point), the check kept for the steps above."""
+    a relaxation is needed, so the child is infeasible; or none is, and the child is solved as
+    it would have been (Ipopt from the parent's point), the check kept for the steps above. The
+    verdict is the limited solve's above (the elastic problem from the same start), now taken
+    without an Ipopt solve failing first (12 ms of the 17 each infeasible child cost; nearly
+    every child Newton could not take was infeasible along the exact reference front), where
+    before it was consulted only after Ipopt had failed: a local verdict either way. On 40
+    random-family members (m, n <= 8) all 139 such children had the old path's verdict (32
+    infeasible, 107 feasible with the same value)."""
     check = None  # the elastic problem from the same start, solved once
     tried = False  # Newton was tried from `start` and did not verify (elastic_first): not again below
     if (elastic_first and problem.newton and start is not None and not thorough and not kw.get("elastic")
@@ -333,12 +336,17 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             first = node(first_start, fixed=dict(incumbent))
             if first.success and first.f < best - _tie(best):
                 best, result.solution, result.integers = first.f, first, dict(incumbent)
-    # a child's check against the earlier stage (`earlier`) starts where its parent's check
-    # ended, the roots' children's from the earlier stage's optimum (`start`): a solve of the
-    # same objective, which Newton mostly takes, where from the parent's solution of this
-    # stage's objective it mostly could not (anchor 0 of the exact reference front 106 -> 60 ms)
-    heap = ([(b.f, next(counter), root, None, b, region, start) for b, region in basins]
-            or [(-math.inf, next(counter), root, None, failure, {}, start)])
+    # with Newton on, a child's check against the earlier stage (`earlier`) starts where its
+    # parent's check ended, a root's children's from the earlier stage's optimum (`start`)
+    # where it lies in the root's interval of R: a solve of the same objective, which Newton
+    # mostly takes, where from the parent's solution of this stage's objective it mostly could
+    # not (anchor 0 of the exact reference front 106 -> 60 ms); Ipopt alone as it always did
+    def check_start(region):
+        inside = start is not None and (not region or _in_region(problem, start, region["R"]))
+        return start if inside and problem.newton else None
+
+    heap = ([(b.f, next(counter), root, None, b, region, check_start(region)) for b, region in basins]
+            or [(-math.inf, next(counter), root, None, failure, {}, check_start({}))])
     while heap:
         bound, _, box, parent, presolved, region, checked = heapq.heappop(heap)
         if bound >= best - _tie(best):
@@ -346,12 +354,13 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         fixed = {k: lo for k, (lo, hi) in box.items() if lo == hi}
         free = {k: b for k, b in box.items() if b[0] != b[1]}
         if earlier is not None and presolved is None:
-            exceeds, checked = _exceeds_earlier(problem, result, earlier, checked or parent, elastic, fixed=fixed,
-                                                box={**free, **region})
+            exceeds, check = _exceeds_earlier(problem, result, earlier, checked or parent, elastic, fixed=fixed,
+                                              box={**free, **region})
+            checked = check if problem.newton else None
             if exceeds:
                 result.nodes += 1
                 continue  # pruned: infeasible (nothing in the box meets the earlier stage's optimum)
-        sol = presolved if presolved is not None else node(parent, fixed=fixed, box={**free, **region})
+        sol = presolved if presolved is not None else node(parent, fixed=fixed, box={**free, **region}, child=True)
         result.nodes += 1
         if not sol.success:
             if sol.status == INFEASIBLE:
@@ -372,7 +381,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         if not fractional:
             choice = {k: int(round(v)) for k, v in values.items()}
             exact = sol if not free or _on_choice(problem, sol, choice) else (
-                (None if elastic else _stationary_at(problem, result, sol, choice, weights, eps))
+                (None if elastic else _stationary_at(problem, node, result, sol, choice, weights, eps))
                 or node(sol, fixed=choice, box=region))
             if region and exact.success:
                 exact = _off_region_edge(node, problem, exact, region["R"], fixed=choice)
@@ -397,9 +406,10 @@ class _Nodes:
     search's trees overlap (one per basin: the whole range of R from the start and the anchors,
     and each interval of R), and each would otherwise prove again what another proved: 18 of the
     34 infeasible nodes along the exact reference front lay inside a box the same search had
-    found infeasible when this was written, at 12 ms each (an Ipopt solve that fails, and the
-    elastic check); 3 of 17 since the trees of roots that differ only where the objective is
-    flat are one (``_same_basin``).
+    found infeasible when this was written, at 12 ms each (an Ipopt solve that failed, and the
+    elastic check; a child now mostly costs the elastic check alone, ``solve_node``); 3 of 17
+    since the trees of roots that differ only where the objective is flat are one
+    (``_same_basin``).
 
     A verdict is a local one (Ipopt's, and the elastic problem's from the same start), so it is
     not kept where the search has found a feasible point inside its box, and it is dropped when
@@ -412,20 +422,24 @@ class _Nodes:
         self.feasible: list[NLPSolution] = []
 
     def __call__(self, start: NLPSolution | None, thorough: bool = False, fixed=None, box=None, root: bool = False,
-                 limit: bool = False) -> NLPSolution:
+                 limit: bool = False, child: bool = False) -> NLPSolution:
         where = {**{k: (v, v) for k, v in (fixed or {}).items()}, **(box or {})}
         if not root:
             for known, verdict in self.infeasible:
                 if self._inside(where, known):
                     return verdict
-        sol = solve_node(self.problem, self.record, start, thorough, limit, elastic_first=not root, fixed=fixed,
+        sol = solve_node(self.problem, self.record, start, thorough, limit, elastic_first=child, fixed=fixed,
                          box=box, **self.kw)
         if sol.success:
-            self.feasible.append(sol)
-            self.infeasible = [(b, v) for b, v in self.infeasible if not self._holds(b, sol)]
+            self.found(sol)
         elif sol.status == INFEASIBLE and not root and not any(self._holds(where, f) for f in self.feasible):
             self.infeasible.append((where, sol))
         return sol
+
+    def found(self, sol: NLPSolution) -> None:
+        """A feasible point of this search: no box that holds it is kept as infeasible."""
+        self.feasible.append(sol)
+        self.infeasible = [(b, v) for b, v in self.infeasible if not self._holds(b, sol)]
 
     def _range(self, box: Mapping[str, tuple], name: str) -> tuple:
         var = self.problem.study.variables[name]
@@ -450,16 +464,29 @@ class _Nodes:
         return True
 
 
-def _stationary_at(problem: SizingProblem, result: IntegerOptimum, sol: NLPSolution, choice: Mapping[str, int],
-                   weights: Mapping[str, float], eps) -> NLPSolution | None:
+def _stationary_at(problem: SizingProblem, node, result: IntegerOptimum, sol: NLPSolution,
+                   choice: Mapping[str, int], weights: Mapping[str, float], eps) -> NLPSolution | None:
     """A relaxation's solution whose integers lie within INTEGRAL of `choice`, put on them
     exactly, where it then meets the first-order conditions of the choice's own problem
-    (``SizingProblem.stationary``): the solve at the choice would return it. Counted as a solve."""
+    (``SizingProblem.stationary``, as a lexicographic polish is checked): the solve at the
+    choice would return it, a point as near its active set as Ipopt's. In a later stage that
+    solve is Ipopt's, whose start is such a degenerate point that Newton's multipliers there
+    come out of the wrong sign; the check is what takes it. Counted as a solve; a feasible
+    point of the search (``_Nodes.found``)."""
     z = sol.z.copy()
     for k, v in choice.items():
         z[problem.index(k)] = v / problem.scale[problem.index(k)]
     found = problem.stationary(weights, replace(sol, z=z), fixed=dict(choice), eps=eps)
-    return result.record(found) if found is not None else None
+    if found is None:
+        return None
+    node.found(found)
+    return result.record(found)
+
+
+def _in_region(problem: SizingProblem, sol: NLPSolution, region: tuple) -> bool:
+    """The drum radius of `sol` lies in the interval `region` (lo, hi) of R."""
+    j = problem.index("R")
+    return region[0] <= sol.z[j] * problem.scale[j] <= region[1]
 
 
 def _on_choice(problem: SizingProblem, sol: NLPSolution, choice: Mapping[str, int]) -> bool:
