@@ -179,7 +179,7 @@ def test_the_solver_appendix_explains_pruned_nodes():
     assert "pruned" in appendix and "not a failure of the optimum" in appendix
     # trenchopt's own Newton re-solves are not passed off as an Ipopt status
     assert "'Newton_KKT_Verified' × 2: a warm re-solve by Newton's method" in appendix
-    assert "'Start_First_Order_Verified' × 1: a tie-breaking polish not solved" in appendix
+    assert "'Start_First_Order_Verified' × 1: a solve not needed: its start" in appendix
     assert "Ipopt documentation" not in appendix
 
 

@@ -47,9 +47,10 @@ STATUS_WORDS = {
     "Newton_KKT_Verified": ("a warm re-solve by Newton's method on the known active set, accepted only where it "
                             "verifies as Ipopt's solution would (every row met, multipliers of the right sign, "
                             "stationary to 1e-10, a minimum)"),
-    "Start_First_Order_Verified": ("a tie-breaking polish not solved: the earlier stage's optimum already meets "
-                                   "its first-order conditions (no direction the active constraints allow lowers "
-                                   "the objective), every row met to 1e-9"),
+    "Start_First_Order_Verified": ("a solve not needed: its start (the earlier stage's optimum, for a "
+                                   "tie-breaking polish; a relaxation that landed on its integer choice, put on "
+                                   "it) already meets its first-order conditions (no direction the active "
+                                   "constraints allow lowers the objective), every row met to 1e-9"),
     "Infeasible_Problem_Detected": ("a branch-and-bound node whose box of integers admits no feasible design: "
                                     "pruned, as branch-and-bound is meant to (not a failure of the optimum)"),
     "Maximum_Iterations_Exceeded": ("a solve that reached its iteration limit; for a solve from a nearby start "

@@ -56,7 +56,7 @@ OPERATING = ("U", "f", "d")  # the variables a context with its own operating po
 TIE = "theta_m"  # the exit-angle variable of each context
 FEASIBLE_SLACK = 1e-7  # total scaled slack of an elastic solution below this: no relaxation needed
 NEWTON_STATUS = "Newton_KKT_Verified"  # a warm re-solve that Newton's method found and verified
-STATIONARY_STATUS = "Start_First_Order_Verified"  # a polish whose start already meets its first-order conditions
+STATIONARY_STATUS = "Start_First_Order_Verified"  # a solve whose start already meets its first-order conditions
 ROW_TOL = 1e-9  # a start within this (scaled, relative) of every row's limit meets it (SizingProblem.stationary)
 ALTERNATIVE_R = (0.1, 0.4, 0.8)  # other starts: R at these fractions of its range, in log scale
 
