@@ -65,22 +65,28 @@ def test_a_front_computed_in_a_shuffled_order_is_the_same_front(objectives):
     _assert_same_front(in_order, compute_front(study, objectives, points, progress=False, order=order))
 
 
+@pytest.mark.slow
 def test_the_reference_production_front_computed_coarse_to_fine_is_the_walked_front():
     """The 50-point exact production front of the benchmark (studies/bench_pareto.py), its grid
-    solved by bisection (both ends, the middle, the quarters, ...: every point from a neighbour
-    of another history) against the walk: the same masses to 1e-6. Where the starts decide a
-    basin, the two differ: with the intervals' cold roots started at their middles (measured,
-    not kept), one point of the bisected front lost the basin of R 0.213 m (27,565 against
-    27,507 kg; both basins, 0.171 and 0.213 m, lie in the first interval of R)."""
+    solved by bisection (the benchmark's own order: both ends, the middle, the quarters, ...:
+    every point from a neighbour of another history) against the walk: the same masses to 1e-6.
+    Where the starts decide a basin, the two differ: with the intervals' cold roots started at
+    their middles (measured, not kept), the bisected front's point 23 lost the basin of R 0.213 m
+    (27,565 against 27,507 kg; both basins, 0.171 and 0.213 m, lie in the first interval of R).
+    There, both equal the brute force (`method="enumerate"`, every choice from several starts)."""
+    from bench_pareto import coarse_to_fine
+
+    from trenchopt.sizing.problem import built
+    from trenchopt.sizing.solve import solve_lexicographic
+
     study = reference().with_limits(vdot_required=0.01245)
     walked = compute_front(study, ("mass", "-vdot"), 50, progress=False, refine=0)
-    order, level = [0, 49], 1
-    while len(order) < 50:
-        level *= 2
-        order += [i for i in (round(k * 49 / level) for k in range(1, level, 2)) if i not in order]
-    order = list(dict.fromkeys(order))
-    assert sorted(order) == list(range(50))
-    _assert_same_front(walked, compute_front(study, ("mass", "-vdot"), 50, progress=False, refine=0, order=order))
+    bisected = compute_front(study, ("mass", "-vdot"), 50, progress=False, refine=0, order=coarse_to_fine(50))
+    _assert_same_front(walked, bisected)
+    brute, _ = solve_lexicographic(study, ("mass", "-vdot"), method="enumerate", eps=walked.eps[23], polish=("T_act",),
+                                   problem=built(study, ("mass", "-vdot", "T_act")))
+    assert objective_value(walked.results[23], "mass") == pytest.approx(objective_value(brute, "mass"), rel=1e-6)
+    assert objective_value(brute, "mass") == pytest.approx(27507.35, rel=1e-6)
 
 
 def test_an_order_that_is_not_a_permutation_is_refused():

@@ -251,8 +251,7 @@ def _in_carried_region(problem: SizingProblem, sol: NLPSolution, roots: Mapping)
     """The drum radius of `sol` lies strictly inside an interval of R whose root `roots` carries."""
     if "R" not in problem.var_names:
         return False
-    j = problem.index("R")
-    R = sol.z[j] * problem.scale[j]
+    R = problem.value(sol.z, "R")
     return any(isinstance(region, tuple) and region[0] < R < region[1] for region in roots)
 
 
@@ -376,7 +375,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
             continue
         if sol.f >= best - _tie(best):
             continue
-        values = {k: sol.z[problem.index(k)] * problem.scale[problem.index(k)] for k in names}
+        values = {k: problem.value(sol.z, k) for k in names}
         fractional = {k: abs(v - round(v)) for k, v in values.items() if abs(v - round(v)) > INTEGRAL}
         if not fractional:
             choice = {k: int(round(v)) for k, v in values.items()}
@@ -455,13 +454,7 @@ class _Nodes:
 
     def _holds(self, box: Mapping[str, tuple], sol: NLPSolution) -> bool:
         """`sol` lies in `box`."""
-        problem = self.problem
-        for name in box:
-            lo, hi = box[name]
-            j = problem.index(name)
-            if not lo <= sol.z[j] * problem.scale[j] <= hi:
-                return False
-        return True
+        return all(lo <= self.problem.value(sol.z, name) <= hi for name, (lo, hi) in box.items())
 
 
 def _stationary_at(problem: SizingProblem, node, result: IntegerOptimum, sol: NLPSolution,
@@ -485,8 +478,7 @@ def _stationary_at(problem: SizingProblem, node, result: IntegerOptimum, sol: NL
 
 def _in_region(problem: SizingProblem, sol: NLPSolution, region: tuple) -> bool:
     """The drum radius of `sol` lies in the interval `region` (lo, hi) of R."""
-    j = problem.index("R")
-    return region[0] <= sol.z[j] * problem.scale[j] <= region[1]
+    return region[0] <= problem.value(sol.z, "R") <= region[1]
 
 
 def _on_choice(problem: SizingProblem, sol: NLPSolution, choice: Mapping[str, int]) -> bool:
@@ -543,7 +535,7 @@ def _off_region_edge(solve, problem: SizingProblem, sol: NLPSolution, region: tu
     from there to another basin (R 0.239 -> 0.171 m at a point of the front with m and n fixed,
     27,641 kg kept against the optimum's 27,521 kg at R 0.216 m, which the re-solve now finds)."""
     j = problem.index("R")
-    R = sol.z[j] * problem.scale[j]
+    R = problem.value(sol.z, "R")
     var = problem.study.variables["R"]
     on_lower = R <= region[0] * (1 + EDGE) and region[0] > var.lower
     on_upper = R >= region[1] * (1 - EDGE) and region[1] < var.upper

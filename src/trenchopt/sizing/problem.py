@@ -329,6 +329,11 @@ class SizingProblem:
         """The column of the study's variable `name` (the first context's copy)."""
         return self._columns.index((name, 0))
 
+    def value(self, z: np.ndarray, name: str) -> float:
+        """The SI value of the study's variable `name` in decision vector `z` (scaled)."""
+        j = self.index(name)
+        return float(z[j] * self.scale[j])
+
     def bounds(self, fixed: Mapping[str, float] | None = None, box: Mapping[str, tuple] | None = None,
                params: np.ndarray | None = None):
         """Scaled (lbz, ubz) with some variables fixed (integer choices) or boxed (relaxations).
@@ -429,9 +434,7 @@ class SizingProblem:
                      eps: Mapping[str, float] | None = None) -> NLPSolution | None:
         """The warm re-solve of ``solve`` by Newton alone (no Ipopt after it): its verified KKT
         point near `start`, or None where Newton does not verify one (or is off)."""
-        lbz, ubz = self.bounds(fixed, box, self.p0)
-        lbg, ubg = self._row_bounds(eps)
-        return self._newton_from(start, lbz, ubz, lbg, ubg, np.concatenate([self.p0, self._weights(weights)]))
+        return self._newton_from(start, *self._limits(weights, fixed, box, eps))
 
     def _newton_from(self, start: NLPSolution, lbz, ubz, lbg, ubg, p) -> NLPSolution | None:
         if not self.newton or start.elastic:
@@ -459,9 +462,7 @@ class SizingProblem:
         had ended 9 iterations (3.6 ms) later within 2e-9 (relative) of the start's T_act."""
         if not self.newton:  # Ipopt alone, the reference of the fast paths
             return None
-        p = np.concatenate([self.p0, self._weights(weights)])
-        lbz, ubz = self.bounds(fixed, None)
-        lbg, ubg = self._row_bounds(eps)
+        lbz, ubz, lbg, ubg, p = self._limits(weights, fixed, None, eps)
         z = start.z[: self.n_vars]
         t0, evaluated = time.perf_counter(), self._kkt().eval_time
         f, g, J, grad, _ = self._kkt().evaluate(z, p, start.lam_g)
@@ -472,6 +473,12 @@ class SizingProblem:
         return replace(start, f=f, status=STATIONARY_STATUS, success=True, iterations=0,
                        wall_time=time.perf_counter() - t0, method="stationary",
                        callback_time=self._kkt().eval_time - evaluated)
+
+    def _limits(self, weights: Mapping[str, float], fixed, box, eps):
+        """(lbz, ubz, lbg, ubg, p) of a solve at the study's parameters (``solve``'s, without
+        elastic slacks): where Newton alone and the first-order check look."""
+        return (*self.bounds(fixed, box, self.p0), *self._row_bounds(eps),
+                np.concatenate([self.p0, self._weights(weights)]))
 
     def _weights(self, weights: Mapping[str, float]) -> np.ndarray:
         return np.array([weights.get(k, 0.0) for k in self.objectives])

@@ -410,8 +410,7 @@ def solve_route(study: Study, objective: Sequence[str] | None = None, *, method:
         result.solver["wall_time"] = time.perf_counter() - t0
         return result, None
     record = IntegerOptimum(None, {})
-    integers = {k: int(round(final.z[problem.index(k)] * problem.scale[problem.index(k)]))
-                for k in integer_names(problem)}
+    integers = {k: int(round(problem.value(final.z, k))) for k in integer_names(problem)}
     stages, held = _stages(problem, record, (*objective, *polish), bounds, integers, final)
     point, notes = _operating_point(problem, record, objective, stages, final)
     solver["statuses"] = dict(solver.get("statuses", {}))  # sized's own stay as they were
@@ -448,8 +447,7 @@ def _operating_point(problem: RouteProblem, record: IntegerOptimum, objective, s
     last = stages[-1][1]
     if ROUTE_TIME in objective:
         return last, []
-    machine = {k: float(last.z[problem.index(k)] * problem.scale[problem.index(k)])
-               for k in shared_variables(problem.study)}
+    machine = {k: problem.value(last.z, k) for k in shared_variables(problem.study)}
     fast = solve_node(problem, record, last, weights={ROUTE_TIME: 1.0}, fixed=machine)
     if fast.success:
         return fast, []
