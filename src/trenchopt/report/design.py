@@ -361,8 +361,9 @@ def solver_blocks(designs) -> list:
         if statuses:
             words = [f"'{k}' × {v}: {STATUS_WORDS.get(k, 'an Ipopt status (see the Ipopt documentation)')}"
                      for k, v in statuses.items()]
-            blocks.append(Paragraph(f"{capital(label)}: {r.solver.get('solves', '?')} solves (Ipopt, or Newton re-solves) over "
-                                    f"{r.solver.get('nodes', '?')} nodes; " + "; ".join(words) + "."))
+            blocks.append(Paragraph(f"{capital(label)}: {r.solver.get('solves', '?')} solves (Ipopt, Newton "
+                                    f"re-solves, or starts verified) over {r.solver.get('nodes', '?')} nodes; "
+                                    + "; ".join(words) + "."))
     return blocks
 
 
