@@ -235,16 +235,19 @@ def test_each_chain_starts_from_the_nearest_point_solved_before_it_not_from_an_a
     first, in order, from the nearest point solved before it -- the chain before's first
     point, where that is nearer than an anchor (whose solution the grid ends share) -- then
     the rest of each chain walks on from its first point, each point from the one before, its
-    integers the first incumbent."""
+    integers the first incumbent; a chain's last point has a root from the next chain's first
+    point too (its neighbour, solved before it), and so has the last chain's first point, which
+    starts from the grid's far end (the anchor restated), from the chain's first point before
+    it; no other point has one (an anchor's root every point has)."""
     import trenchopt.pareto as pareto
 
     study = reference().with_limits(vdot_required=0.01245)
-    calls, made = [], {}  # (eps, incumbent, start) of each point solved; the point each solution is of
+    calls, made = [], {}  # (eps, incumbent, start, neighbour) of each point solved; the point each solution is of
     solve_point, restate = pareto._solve_point, pareto.restated
 
-    def spied_point(problem, shared, eps, incumbent, start):
-        r, sol = solve_point(problem, shared, eps, incumbent, start)
-        calls.append((eps, incumbent, start))
+    def spied_point(problem, shared, eps, incumbent, start, neighbour=None):
+        r, sol = solve_point(problem, shared, eps, incumbent, start, neighbour)
+        calls.append((eps, incumbent, start, neighbour))
         made[id(sol)] = eps
         return r, sol
 
@@ -258,14 +261,38 @@ def test_each_chain_starts_from_the_nearest_point_solved_before_it_not_from_an_a
     front = compute_front(study, ("mass", "-vdot"), 34, progress=False, refine=0)
     grid = [e["-vdot"] for e in front.eps[2:]]  # the 34 grid points, as walked
     assert len(grid) == 34 and pareto.SEGMENT == 8
-    solved = [grid.index(eps["-vdot"]) for eps, _, _ in calls]
-    started = [grid.index(made[id(start)]["-vdot"]) for _, _, start in calls]  # where each began
+    solved = [grid.index(eps["-vdot"]) for eps, _, _, _ in calls]
+    started = [grid.index(made[id(start)]["-vdot"]) for _, _, start, _ in calls]  # where each began
+    neighbours = {j: None if n is None else grid.index(made[id(n)]["-vdot"]) for j, (*_, n) in zip(solved, calls)}
     # chains 0..7, 8..15, 16..23, 24..31, 32..33; 0 and 33 are the anchors restated
     assert solved[:4] == [8, 16, 24, 32] and started[:4] == [0, 8, 16, 33]
     assert sorted(solved[4:]) == [j for j in range(1, 32) if j % 8]
     assert all(s == j - 1 for j, s in zip(solved[4:], started[4:]))  # the rest: each from the one before
-    for j, (_, incumbent, _) in zip(solved[4:], calls[4:]):  # with its integers (chain 0's second too)
+    for j, (_, incumbent, _, _) in zip(solved[4:], calls[4:]):  # with its integers (chain 0's second too)
         assert incumbent == pareto._integers(study, front.results[2 + j - 1]) is not None
+    assert neighbours == {j: {7: 8, 15: 16, 23: 24, 31: 32, 32: 24}.get(j) for j in solved}
+
+
+@pytest.mark.slow
+def test_a_chains_last_point_finds_the_basin_its_next_neighbour_holds(monkeypatch):
+    """The 36-point exact production front: its point 17 (grid point 15, vdot >= 0.01850 m^3/s)
+    is the last of a chain walked in the small drums' basin (R 0.171 m), and its neighbour, the
+    next chain's first point, solved before it, lies in the basin of R 0.21 m, in the same
+    interval of R. With a root from that neighbour, the point equals the brute force
+    (`method="enumerate"`: 27,507.35 kg, R 0.2115 m); without one (the code before), it was
+    27,564.62 kg at R 0.171 m."""
+    import trenchopt.pareto as pareto
+
+    study = reference().with_limits(vdot_required=0.01245)
+    front = compute_front(study, ("mass", "-vdot"), 36, progress=False, refine=0)
+    brute, _ = solve_lexicographic(study, ("mass", "-vdot"), method="enumerate", eps=front.eps[17], polish=("T_act",),
+                                   problem=built(study, ("mass", "-vdot", "T_act")))
+    assert objective_value(brute, "mass") == pytest.approx(27507.35, rel=1e-6)
+    assert objective_value(front.results[17], "mass") == pytest.approx(objective_value(brute, "mass"), rel=1e-6)
+    solve_point = pareto._solve_point
+    monkeypatch.setattr(pareto, "_solve_point", lambda *args, neighbour=None: solve_point(*args[:5]))
+    alone = compute_front(study, ("mass", "-vdot"), 36, progress=False, refine=0)
+    assert objective_value(alone.results[17], "mass") == pytest.approx(27564.62, rel=1e-6)
 
 
 @pytest.mark.slow

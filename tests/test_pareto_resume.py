@@ -110,8 +110,8 @@ def test_a_resumed_point_starts_its_anchors_roots_where_they_ended(tmp_path, mon
     path = tmp_path / "front.jsonl"
     starts, root_starts = [], integer.root_starts
 
-    def spy(problem, start, extra_starts=(), empty_regions=(), sliver=False):
-        out = root_starts(problem, start, extra_starts, empty_regions, sliver)
+    def spy(problem, start, extra_starts=(), empty_regions=(), sliver=False, neighbour=None):
+        out = root_starts(problem, start, extra_starts, empty_regions, sliver, neighbour)
         if start is not None and not sliver:  # each search's first stage
             starts.append([(key, None if s is None else s.z.tolist()) for s, _, key in out])
         return out

@@ -228,11 +228,16 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     records, `restart` discards it (without either, an unfinished checkpoint is not overwritten:
     an InputError says so; a finished one of the same front is read back, not recomputed).
     order: the sweep points' indices (0 .. points-1) in the order to compute them (default: in
-    order); every point's objective values are the same whatever the order, to the solver's
-    tolerance. Where several integer choices tie in the front's objectives (the least mass set
-    by a floor such as the carrier's), which of them a point reports, and so the tie-breaking
-    objectives' values at it (T_act), can depend on the order; the default order, a resumed
-    run and any number of workers give the same points.
+    order). Each point is solved from the nearest point solved before it, with a root from its
+    neighbour on the other side too: a point's objective values are the same whatever the
+    order where its starts reach the same basins of the drum radius, which the default order
+    does best (its fronts of 6 to 40 points on the reference study equal those of twice the
+    intervals of R everywhere; by bisection, 33 of those 35 fronts do, and one point of each
+    of the other two is up to 0.52 % heavier: the README, "Benchmarks"). Where several integer
+    choices tie in the front's objectives (the least mass set by a floor such as the
+    carrier's), which of them a point reports, and so the tie-breaking objectives' values at it
+    (T_act), can depend on the order; the default order, a resumed run and any number of
+    workers give the same points.
     refine: after the grid, at most this many more points (default: the study's [pareto] refine,
     else `points`), each halving a gap wider than `resolution` between neighbours in normalised
     objectives (a bend the grid cut short); two-objective fronts only. 0 turns refinement off.
@@ -284,21 +289,40 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     def place(j: int) -> float:  # where a solved point (an anchor too) lies on the walk
         return walk(epss[j]) if j in epss else abs(first - objective_value(results[j], objectives[1]))
 
+    def nearest(i: int, away: int | None = None) -> int | None:
+        """The solved point nearest to point i on the walk, an anchor too; only on the other
+        side of i from point `away`, where one is given."""
+        at = walk(epss[i])
+        side = 0.0 if away is None else math.copysign(1.0, at - place(away))
+        solved = [(abs(place(j) - at), j) for j in results if results[j].success and j in solutions
+                  and (away is None or (place(j) - at) * side > 0)]
+        return min(solved)[1] if solved else None
+
+    def neighbour(i: int, away: int):
+        """The solution of the solved point nearest to point i on the other side from point
+        `away` (where i's start came from): a root of i's search from there too. None where
+        that is an anchor, or a grid end restated from one: every point has the anchors' roots."""
+        j = nearest(i, away)
+        if j is None or j < n_anchor or _anchor_at(epss[j], [results[k] for k in range(n_anchor)]) is not None:
+            return None
+        return solutions[j]
+
     def seed(i: int):
         """Where point i starts: the solved point nearest to it on the walk, on either side, an
         anchor too (its NLP solution, multipliers too, and a sweep point's integers as the first
-        incumbent: an anchor's were measured slower)."""
-        solved = [(abs(place(j) - walk(epss[i])), j) for j in results if results[j].success and j in solutions]
-        if not solved:
-            return None, None
-        near = min(solved)[1]
-        return (_integers(study, results[near]) if near >= n_anchor else None), solutions[near]
+        incumbent: an anchor's were measured slower); and its neighbour on the other side."""
+        near = nearest(i)
+        if near is None:
+            return None, None, None
+        return (_integers(study, results[near]) if near >= n_anchor else None), solutions[near], neighbour(i, near)
 
     # the sweep starts at the first objective's anchor and walks towards the others, in chains of
     # SEGMENT points: a chain's first point starts from the nearest point solved before the chain
     # began, each other point from the chain's previous one; the root of every point also from
-    # the other anchors (the basins at the far end). A resumed sweep starts every point exactly
-    # as the uninterrupted one did (the checkpoint keeps each point's NLP solution).
+    # the other anchors (the basins at the far end), and of a chain's last point from the next
+    # chain's first, solved before it (the neighbour on its other side: a basin the walk has not
+    # come through). A resumed sweep starts every point exactly as the uninterrupted one did
+    # (the checkpoint keeps each point's NLP solution).
     if order is not None:
         chains = [sweep]  # a given order: one chain, each point from the nearest solved before it
     else:
@@ -317,7 +341,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
             if point is not None:
                 record.put(i, "sweep", e, *point)
                 done[i] = point
-    _run_chains(shared, [[(i, kinds[i], epss[i], done.get(i)) for i in chain] for chain in chains], seed,
+    _run_chains(shared, [[(i, kinds[i], epss[i], done.get(i)) for i in chain] for chain in chains], seed, neighbour,
                 "live" if order is not None else "skeleton", record, results, solutions, bar, workers, scheduler,
                 on_point)
     bar.close()
@@ -332,7 +356,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
             i = max(epss) + 1
             epss[i], kinds[i] = e, "refine"
             chain_points.append([(i, "refine", e, record.get(i) if record.get(i)[0] is not None else None)])
-        _run_chains(shared, chain_points, seed, "round", record, results, solutions, None, workers, scheduler,
+        _run_chains(shared, chain_points, seed, neighbour, "round", record, results, solutions, None, workers, scheduler,
                     on_point)
         refine -= len(added)
     record.complete()
@@ -370,7 +394,7 @@ def _integers(study: Study, result: SizingResult) -> dict | None:
     return {k: int(round(result.design[k])) for k in ("m", "n") if k in study.variables} or None
 
 
-def _run_chains(shared, chains, seed, seeds: str, record, results, solutions, bar, workers, scheduler,
+def _run_chains(shared, chains, seed, neighbour, seeds: str, record, results, solutions, bar, workers, scheduler,
                 on_point) -> None:
     """Solve chains of points; each chain's points in turn, the first from `seed`, evaluated
     where `seeds` says: "round", when the chains are handed out, before any of them runs (a
@@ -378,8 +402,12 @@ def _run_chains(shared, chains, seed, seeds: str, record, results, solutions, ba
     process and in the chains' order, each from the nearest point solved before it (the chain
     before's first point, not an anchor half the front away), then the rest of every chain from
     its first point; "live", a single chain in a given order, where every point takes the
-    nearest point solved so far. Points read back from the checkpoint are not solved again but
-    still seed the rest of their chain. The starts depend neither on the workers nor on a resume."""
+    nearest point solved so far. `neighbour(i, j)`: the solution of the solved point nearest to
+    i on the other side from j, a root of i's search (of a chain's last point, from the next
+    chain's first: two neighbours of the walk with different histories, the one pair that can
+    hold different basins; of each point of a round or a given order, from its other side).
+    Points read back from the checkpoint are not solved again but still seed the rest of their
+    chain. The starts depend neither on the workers nor on a resume."""
     def finished(i, kind, eps, r, sol, fresh):
         if fresh:
             record.put(i, kind, eps, r, sol)
@@ -402,7 +430,8 @@ def _run_chains(shared, chains, seed, seeds: str, record, results, solutions, ba
             finished(i, kind, eps, r, sol, fresh=True)
         if seeds == "live":
             return
-        cases = [(points[1:], _walked_on(shared[0], points[0][0], results, solutions, seed, points[1][0]))
+        cases = [(points[1:], (*_walked_on(shared[0], points[0][0], results, solutions, seed, points[1][0]),
+                               neighbour(points[-1][0], points[0][0])))
                  for points in chains if len(points) > 1]
     else:
         cases = [(points, seed(points[0][0])) for points in chains]
@@ -428,7 +457,7 @@ def _walked_on(study: Study, first: int, results, solutions, seed, nxt: int):
     solved point where the first failed."""
     if results[first].success and first in solutions:
         return _integers(study, results[first]), solutions[first]
-    return seed(nxt)
+    return seed(nxt)[:2]
 
 
 def _chain_case(shared, case) -> list:
@@ -442,23 +471,24 @@ def _chain_case(shared, case) -> list:
 def _walk_chain(shared, points, first, finished) -> None:
     study, objectives, ties, method, others = shared
     problem = built(study, objectives + ties)
-    incumbent, start = first
-    for i, kind, eps, stored in points:
+    incumbent, start, last_neighbour = first  # the chain's last point's neighbour (the next chain's first)
+    for k, (i, kind, eps, stored) in enumerate(points):
         if stored is not None:
             r, sol = stored
             finished(i, kind, eps, r, sol, False)
         else:
-            r, sol = _solve_point(problem, shared, eps, incumbent, start)
+            r, sol = _solve_point(problem, shared, eps, incumbent, start,
+                                  last_neighbour if k == len(points) - 1 else None)
             finished(i, kind, eps, r, sol, True)
         if r.success:
             incumbent, start = _integers(study, r), sol or start
 
 
-def _solve_point(problem, shared, eps, incumbent, start):
+def _solve_point(problem, shared, eps, incumbent, start, neighbour=None):
     study, objectives, ties, method, others = shared
     return solve_lexicographic(study, objectives, method=method, problem=problem, eps=eps, polish=ties,
                                start=start, extra_starts=list(others), incumbent=incumbent,
-                               diagnose_failure=False)
+                               diagnose_failure=False, neighbour=neighbour)
 
 
 def _refinement(results, epss, objectives, budget: int, resolution: float) -> list[dict]:
@@ -573,8 +603,9 @@ def _solution_from(data: dict) -> NLPSolution:
                        success=data["success"], iterations=data["iterations"], wall_time=0.0, roots=roots)
 
 
-FORMAT = 3  # of a front's checkpoint: 2 records each point's roots from the other anchors too; 3 the
-# skeleton's order (its points start from others than before: an earlier record would mix histories)
+FORMAT = 4  # of a front's checkpoint: 2 records each point's roots from the other anchors too; 3 the
+# skeleton's order (its points start from others than before: an earlier record would mix histories);
+# 4 a root from the neighbour on the other side (a chain's last point, a round's or a given order's)
 _ENTRY_KEYS = {"index", "kind", "eps", "result", "nlp"}  # nlp: the point's NLP solution (warm starts)
 
 

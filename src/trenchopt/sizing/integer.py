@@ -199,8 +199,8 @@ def enumerate_integers(problem: SizingProblem, weights: Mapping[str, float], eps
 
 
 def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts: Sequence[NLPSolution] = (),
-                empty_regions: Collection[tuple] = (),
-                sliver: bool = False) -> list[tuple[NLPSolution | None, dict, object]]:
+                empty_regions: Collection[tuple] = (), sliver: bool = False,
+                neighbour: NLPSolution | None = None) -> list[tuple[NLPSolution | None, dict, object]]:
     """Where the root of a search is solved from, each with its region of the drum radius (a
     box on R, or {} for the whole range) and the key its solution is kept under in
     IntegerOptimum.roots (False: not kept): the given start and a front's other anchors on the
@@ -226,6 +226,12 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     optimize on the reference study 27 -> 24 ms; both stages equal enumeration as before). An
     interval whose earlier root failed without proof is solved from the cold start, as always.
 
+    neighbour: a front's solved point on the other side of this one from `start` (for the last
+    point of a chain of the sweep, the next chain's first point; for a point of a refinement
+    round or of a given order, its nearest solved point on that side): a root on the whole
+    range from its solution, not kept (``compute_front``'s seeds). Where two basins of R share
+    an interval, it is what brings a basin the walk has not come through.
+
     A front's other anchors start the whole range from where their root ended at the previous
     point (key AnchorRoot(k), carried as the regions' are), else from the anchor itself: from
     the far end of the front each was 17 Ipopt iterations at every point of the reference
@@ -241,7 +247,8 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
         starts: list[tuple[NLPSolution | None, dict, object]] = [] if regions else [(None, {}, None)]
     else:
         starts = [(start, {}, False),
-                  *((before.get(AnchorRoot(k), s), {}, AnchorRoot(k)) for k, s in enumerate(extra_starts))]
+                  *((before.get(AnchorRoot(k), s), {}, AnchorRoot(k)) for k, s in enumerate(extra_starts)),
+                  *([(neighbour, {}, False)] if neighbour is not None else [])]
         if not regions:
             starts.append((before.get(None), {}, None))
     return starts + in_regions
@@ -275,7 +282,8 @@ def r_regions(problem: SizingProblem) -> list[tuple[float, float]]:
 def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=None, elastic=False,
                      start: NLPSolution | None = None, extra_starts: Sequence[NLPSolution] = (),
                      incumbent: Mapping[str, int] | None = None, empty_regions: Collection[tuple] = (),
-                     sliver: bool = False, earlier: tuple | None = None) -> IntegerOptimum:
+                     sliver: bool = False, earlier: tuple | None = None,
+                     neighbour: NLPSolution | None = None) -> IntegerOptimum:
     """Best-first branch-and-bound over m and n, each node an Ipopt solve of the relaxation on its box.
 
     A node is pruned when its relaxation is infeasible or no better than the incumbent; the
@@ -304,8 +312,8 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     result = IntegerOptimum(None, {})
     node = _Nodes(problem, result, weights=weights, eps=eps, elastic=elastic, sliver=sliver)
     root = {k: (problem.study.variables[k].lower, problem.study.variables[k].upper) for k in names}
-    solved, failure = _roots(problem, node, result, root_starts(problem, start, extra_starts, empty_regions, sliver),
-                             root)
+    solved, failure = _roots(problem, node, result,
+                             root_starts(problem, start, extra_starts, empty_regions, sliver, neighbour), root)
     if not names:  # one continuous problem: the best of its basins
         sol, held = None, None
         for alt, region in solved:

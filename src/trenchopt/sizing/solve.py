@@ -37,10 +37,12 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
                         problem: SizingProblem | None = None, eps: Mapping[str, float] | None = None,
                         start: NLPSolution | None = None, extra_starts: Sequence[NLPSolution] = (),
                         incumbent: Mapping[str, int] | None = None, polish: Sequence[str] = (),
-                        diagnose_failure: bool = True):
+                        diagnose_failure: bool = True, neighbour: NLPSolution | None = None):
     """Minimise `objective` lexicographically over exact integers, with J_k <= eps[k] for the
     bounded objectives (a Pareto sub-problem); then minimise each of `polish` in turn at the
     final integer choice (one NLP each: a cheap tie-break of the continuous variables).
+    neighbour: a front's solved point on the other side of this one from `start`: every
+    stage's search has a root from it too (integer.root_starts).
     Returns (result, final NLP solution or None)."""
     if method not in METHODS:
         raise InputError(f"method={method!r}: valid are {', '.join(METHODS)}")
@@ -57,7 +59,7 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
         if stages and _bound_tight(problem, stages[-1].solution, name, eps):
             continue  # on its epsilon with a positive multiplier: this stage would return the same point
         options = ({"candidates": candidates} if method == "enumerate"
-                   else {"start": start, "extra_starts": extra_starts, "incumbent": incumbent,
+                   else {"start": start, "extra_starts": extra_starts, "incumbent": incumbent, "neighbour": neighbour,
                          "empty_regions": frozenset(empty), "sliver": bool(stages), "earlier": earlier})
         stage = search(problem, {name: 1.0}, eps=dict(bounds) or None, **options)
         if stage.solution is None and not stages:  # nothing found: is the study feasible after all?
