@@ -127,3 +127,20 @@ def test_a_resumed_point_starts_its_anchors_roots_where_they_ended(tmp_path, mon
     assert resumed.resumed == cut - 1 and len(starts) == 4  # the other four sweep points searched again
     assert any(isinstance(key, integer.AnchorRoot) for key, _ in starts[0])
     assert starts == uninterrupted[-len(starts):]
+
+
+def test_a_finished_front_read_back_on_two_workers_starts_no_pool(tmp_path, monkeypatch):
+    """A finished checkpoint is read back, not recomputed: its chains and refinement rounds have
+    nothing to solve, so no process pool is started for them (one per round took 4 s of the
+    reference front's 0.1 s read-back on two cores), and the front is the one computed."""
+    import trenchopt.execution as execution
+
+    objectives = ("mass", "-vdot")
+    study = reference_front(objectives)
+    path = tmp_path / "front.jsonl"
+    computed = compute_front(study, objectives, 10, checkpoint=path, progress=False, refine=4, workers=1)
+    assert any(kind == "refine" for kind in computed.kinds)
+    monkeypatch.setattr(execution, "run_cases", lambda *a, **k: pytest.fail("a pool started for points read back"))
+    read = compute_front(study, objectives, 10, checkpoint=path, progress=False, refine=4, workers=2)
+    assert read.resumed == len(computed.results)
+    assert _masses(read) == _masses(computed)

@@ -435,6 +435,12 @@ def _run_chains(shared, chains, seed, neighbour, seeds: str, record, results, so
                  for points in chains if len(points) > 1]
     else:
         cases = [(points, seed(points[0][0])) for points in chains]
+    # a chain read back whole from the checkpoint has nothing to solve: in this process, not on a
+    # pool (each round of refinement started one to read its points back: 4 s of a finished
+    # front's 0.1 s read-back on two cores)
+    for points, first in [case for case in cases if all(stored is not None for *_, stored in case[0])]:
+        _walk_chain(shared, points, first, finished)
+    cases = [case for case in cases if any(stored is None for *_, stored in case[0])]
     serial = scheduler is None and ((workers or default_workers()) == 1 or len(cases) <= 1)
     if serial:  # in this process, each point recorded as it is solved
         for points, first in cases:
