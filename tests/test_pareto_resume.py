@@ -131,8 +131,9 @@ def test_a_resumed_point_starts_its_anchors_roots_where_they_ended(tmp_path, mon
 
 def test_a_finished_front_read_back_on_two_workers_starts_no_pool(tmp_path, monkeypatch):
     """A finished checkpoint is read back, not recomputed: its chains and refinement rounds have
-    nothing to solve, so no process pool is started for them (one per round took 4 s of the
-    reference front's 0.1 s read-back on two cores), and the front is the one computed."""
+    nothing to solve, so no process pool is started for them (the pools took 4 s on two cores,
+    on top of the 0.1 s that reading the reference front back takes), and the front is the one
+    computed."""
     import trenchopt.execution as execution
 
     objectives = ("mass", "-vdot")

@@ -228,10 +228,10 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     records, `restart` discards it (without either, an unfinished checkpoint is not overwritten:
     an InputError says so; a finished one of the same front is read back, not recomputed).
     order: the sweep points' indices (0 .. points-1) in the order to compute them (default: in
-    order). Each point is solved from the nearest point solved before it, with a root from its
-    neighbour on the other side too: a point's objective values are the same whatever the
-    order where its starts reach the same basins of the drum radius, which the default order
-    does best (its fronts of 6 to 40 points on the reference study equal those of twice the
+    order). Each point is solved from the nearest point solved before it, and on a front of two
+    objectives with a root from its solved neighbour on the other side too, where there is one
+    (``_run_chains``): a point's objective values are the same whatever the order where its
+    starts reach the same basins of the drum radius, which the default order does best (its fronts of 6 to 40 points on the reference study equal those of twice the
     intervals of R everywhere; by bisection, 33 of those 35 fronts do, and one point of each
     of the other two is up to 0.52 % heavier: the README, "Benchmarks"). Where several integer
     choices tie in the front's objectives (the least mass set by a floor such as the
@@ -298,14 +298,17 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
                   and (away is None or (place(j) - at) * side > 0)]
         return min(solved)[1] if solved else None
 
-    def neighbour(i: int, away: int):
+    def neighbour_of(i: int, away: int):
         """The solution of the solved point nearest to point i on the other side from point
-        `away` (where i's start came from): a root of i's search from there too. None where
-        that is an anchor, or a grid end restated from one: every point has the anchors' roots."""
+        `away` (where i's start came from): a root of i's search from there too. None on a front
+        of three objectives (its walk is not a line: a grid row shares the walk's coordinate),
+        and where that point is another anchor than the first, or a grid end whose epsilons are
+        such an anchor's values: every point has those anchors' roots already (``shared``)."""
         j = nearest(i, away)
-        if j is None or j < n_anchor or _anchor_at(epss[j], [results[k] for k in range(n_anchor)]) is not None:
+        if len(objectives) != 2 or j is None:
             return None
-        return solutions[j]
+        anchor = j if j < n_anchor else _anchor_at(epss[j], [results[k] for k in range(n_anchor)])
+        return None if anchor is not None and anchor > 0 else solutions[j]
 
     def seed(i: int):
         """Where point i starts: the solved point nearest to it on the walk, on either side, an
@@ -314,15 +317,15 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
         near = nearest(i)
         if near is None:
             return None, None, None
-        return (_integers(study, results[near]) if near >= n_anchor else None), solutions[near], neighbour(i, near)
+        return (_integers(study, results[near]) if near >= n_anchor else None), solutions[near], neighbour_of(i, near)
 
     # the sweep starts at the first objective's anchor and walks towards the others, in chains of
     # SEGMENT points: a chain's first point starts from the nearest point solved before the chain
     # began, each other point from the chain's previous one; the root of every point also from
     # the other anchors (the basins at the far end), and of a chain's last point from the next
     # chain's first, solved before it (the neighbour on its other side: a basin the walk has not
-    # come through). A resumed sweep starts every point exactly as the uninterrupted one did
-    # (the checkpoint keeps each point's NLP solution).
+    # come through; _run_chains says which other points have one). A resumed sweep starts every
+    # point exactly as the uninterrupted one did (the checkpoint keeps each point's NLP solution).
     if order is not None:
         chains = [sweep]  # a given order: one chain, each point from the nearest solved before it
     else:
@@ -341,7 +344,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
             if point is not None:
                 record.put(i, "sweep", e, *point)
                 done[i] = point
-    _run_chains(shared, [[(i, kinds[i], epss[i], done.get(i)) for i in chain] for chain in chains], seed, neighbour,
+    _run_chains(shared, [[(i, kinds[i], epss[i], done.get(i)) for i in chain] for chain in chains], seed, neighbour_of,
                 "live" if order is not None else "skeleton", record, results, solutions, bar, workers, scheduler,
                 on_point)
     bar.close()
@@ -356,7 +359,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
             i = max(epss) + 1
             epss[i], kinds[i] = e, "refine"
             chain_points.append([(i, "refine", e, record.get(i) if record.get(i)[0] is not None else None)])
-        _run_chains(shared, chain_points, seed, neighbour, "round", record, results, solutions, None, workers, scheduler,
+        _run_chains(shared, chain_points, seed, neighbour_of, "round", record, results, solutions, None, workers, scheduler,
                     on_point)
         refine -= len(added)
     record.complete()
@@ -394,7 +397,7 @@ def _integers(study: Study, result: SizingResult) -> dict | None:
     return {k: int(round(result.design[k])) for k in ("m", "n") if k in study.variables} or None
 
 
-def _run_chains(shared, chains, seed, neighbour, seeds: str, record, results, solutions, bar, workers, scheduler,
+def _run_chains(shared, chains, seed, neighbour_of, seeds: str, record, results, solutions, bar, workers, scheduler,
                 on_point) -> None:
     """Solve chains of points; each chain's points in turn, the first from `seed`, evaluated
     where `seeds` says: "round", when the chains are handed out, before any of them runs (a
@@ -402,10 +405,12 @@ def _run_chains(shared, chains, seed, neighbour, seeds: str, record, results, so
     process and in the chains' order, each from the nearest point solved before it (the chain
     before's first point, not an anchor half the front away), then the rest of every chain from
     its first point; "live", a single chain in a given order, where every point takes the
-    nearest point solved so far. `neighbour(i, j)`: the solution of the solved point nearest to
-    i on the other side from j, a root of i's search (of a chain's last point, from the next
-    chain's first: two neighbours of the walk with different histories, the one pair that can
-    hold different basins; of each point of a round or a given order, from its other side).
+    nearest point solved so far. `neighbour_of(i, j)`: the solution of the solved point nearest
+    to i on the other side from j, a root of i's search: of a chain's last point, from the next
+    chain's first (two neighbours of the walk with different histories, where different basins
+    meet); of a chain's first point, from the first point of the chain before where it starts
+    from the far end instead (the last chain's, next to the far anchor's restated grid end); of
+    each point of a round or a given order, from its other side.
     Points read back from the checkpoint are not solved again but still seed the rest of their
     chain. The starts depend neither on the workers nor on a resume."""
     def finished(i, kind, eps, r, sol, fresh):
@@ -431,13 +436,13 @@ def _run_chains(shared, chains, seed, neighbour, seeds: str, record, results, so
         if seeds == "live":
             return
         cases = [(points[1:], (*_walked_on(shared[0], points[0][0], results, solutions, seed, points[1][0]),
-                               neighbour(points[-1][0], points[0][0])))
+                               neighbour_of(points[-1][0], points[0][0])))
                  for points in chains if len(points) > 1]
     else:
         cases = [(points, seed(points[0][0])) for points in chains]
     # a chain read back whole from the checkpoint has nothing to solve: in this process, not on a
-    # pool (each round of refinement started one to read its points back: 4 s of a finished
-    # front's 0.1 s read-back on two cores)
+    # pool (the sweep's chains and each round of refinement started one to read their points
+    # back: 4 s on two cores, on top of the 0.1 s that reading the reference front back takes)
     for points, first in [case for case in cases if all(stored is not None for *_, stored in case[0])]:
         _walk_chain(shared, points, first, finished)
     cases = [case for case in cases if any(stored is None for *_, stored in case[0])]
@@ -492,6 +497,7 @@ def _walk_chain(shared, points, first, finished) -> None:
 
 def _solve_point(problem, shared, eps, incumbent, start, neighbour=None):
     study, objectives, ties, method, others = shared
+    neighbour = neighbour if neighbour is not start else None  # a chain whose first point failed starts there
     return solve_lexicographic(study, objectives, method=method, problem=problem, eps=eps, polish=ties,
                                start=start, extra_starts=list(others), incumbent=incumbent,
                                diagnose_failure=False, neighbour=neighbour)
@@ -611,7 +617,7 @@ def _solution_from(data: dict) -> NLPSolution:
 
 FORMAT = 4  # of a front's checkpoint: 2 records each point's roots from the other anchors too; 3 the
 # skeleton's order (its points start from others than before: an earlier record would mix histories);
-# 4 a root from the neighbour on the other side (a chain's last point, a round's or a given order's)
+# 4 a root from the neighbour on the other side (a chain's last point, and others: _run_chains)
 _ENTRY_KEYS = {"index", "kind", "eps", "result", "nlp"}  # nlp: the point's NLP solution (warm starts)
 
 

@@ -227,10 +227,9 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     interval whose earlier root failed without proof is solved from the cold start, as always.
 
     neighbour: a front's solved point on the other side of this one from `start` (for the last
-    point of a chain of the sweep, the next chain's first point; for a point of a refinement
-    round or of a given order, its nearest solved point on that side): a root on the whole
-    range from its solution, not kept (``compute_front``'s seeds). Where two basins of R share
-    an interval, it is what brings a basin the walk has not come through.
+    point of a chain of the sweep, the next chain's first point; which other points have one:
+    pareto._run_chains): a root on the whole range from its solution, not kept. Where two
+    basins of R share an interval, it is what brings a basin the walk has not come through.
 
     A front's other anchors start the whole range from where their root ended at the previous
     point (key AnchorRoot(k), carried as the regions' are), else from the anchor itself: from

@@ -41,8 +41,10 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
     """Minimise `objective` lexicographically over exact integers, with J_k <= eps[k] for the
     bounded objectives (a Pareto sub-problem); then minimise each of `polish` in turn at the
     final integer choice (one NLP each: a cheap tie-break of the continuous variables).
-    neighbour: a front's solved point on the other side of this one from `start`: every
-    stage's search has a root from it too (integer.root_starts).
+    neighbour: a front's solved point on the other side of this one from `start`: a root of
+    each stage's branch-and-bound from it too, but of a later stage whose start lies in an
+    interval of R with a carried root, which searches those intervals only
+    (integer.root_starts); enumeration has no roots.
     Returns (result, final NLP solution or None)."""
     if method not in METHODS:
         raise InputError(f"method={method!r}: valid are {', '.join(METHODS)}")
