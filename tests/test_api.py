@@ -73,6 +73,21 @@ def test_check_takes_a_mapping_or_a_result(ref_result):
     assert paper.status == "infeasible" and paper.is_design and "\nDesign\n" in str(paper)
 
 
+def test_a_check_whose_output_overflows_is_infeasible_without_a_warning(ref_result):
+    """A drawbar coefficient of 1e-310 is inside its range (0, 1.5], and W_min = H / C_T + ...
+    overflows there: the check says infeasible, W_min is inf (null in JSON), and no numpy
+    warning reaches the user's terminal beside the verdict (seen in the hypothesis test of
+    study files)."""
+    import warnings
+
+    study = reference().fix("C_T", 1e-310)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        checked = trenchopt.check(study, ref_result)
+    assert checked.status == "infeasible" and "drawbar_pull" in checked.notes[0]
+    assert checked.outputs["W_min"] == math.inf and json.loads(checked.to_json())["outputs"]["W_min"] is None
+
+
 def test_m_and_n_are_ints_in_results_tables_and_json(ref_result):
     assert type(ref_result.design["m"]) is int and type(ref_result.outputs["n"]) is int
     again = trenchopt.SizingResult.from_dict(json.loads(ref_result.to_json()))

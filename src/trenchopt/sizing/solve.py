@@ -276,11 +276,15 @@ def check(study: Study, design: Mapping[str, float | str]) -> SizingResult:
         raise InputError(f"{missing[0]}: not set; a design to check sets every variable of the study "
                          f"({', '.join(missing)})")
     ns = {**fixed.parameters, **fixed.limits}
-    ns.update({k: float(v) for k, v in evaluate(ns, study.law, "mass_model").items()})
-    ns.update({k: float(v) for k, v in defined_values(study, ns).items()})
     rows = list(rows_of(study))
-    values = np.array([float(r.value(ns)) for r in rows])
-    limits = np.array([float(r.limit(ns)) for r in rows])
+    # as analyze does: an output that overflows (a drawbar coefficient of 1e-310 is within its
+    # range, H / C_T is not a number there) is inf in the table, and its row fails; no numpy
+    # warning on the user's terminal beside the one-line verdict
+    with np.errstate(all="ignore"):
+        ns.update({k: float(v) for k, v in evaluate(ns, study.law, "mass_model").items()})
+        ns.update({k: float(v) for k, v in defined_values(study, ns).items()})
+        values = np.array([float(r.value(ns)) for r in rows])
+        limits = np.array([float(r.limit(ns)) for r in rows])
     scales = np.maximum(np.maximum(abs(values), abs(limits)), 1e-12)
     nan = np.full(len(rows), math.nan)
     outputs = {k: float(v) for k, v in ns.items() if isinstance(v, (int, float))}
