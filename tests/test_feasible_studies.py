@@ -181,7 +181,7 @@ def test_an_integer_choice_no_start_solves_is_counted(monkeypatch):
     problem = SizingProblem(study, study.objective[:1])
     best = reference.integers
     def at_best(kw, sol):  # the choice's own solve, or a relaxation that lands on it exactly
-        on = all(abs(sol.z[problem.index(k)] * problem.scale[problem.index(k)] - v) < 1e-9 for k, v in best.items())
+        on = all(abs(problem.value(sol.z, k) - v) < 1e-9 for k, v in best.items())
         return kw.get("fixed") == best or on
 
     _fail(monkeypatch, problem, at_best)
@@ -264,7 +264,7 @@ def test_a_relaxation_on_an_integer_choice_is_its_optimum_where_it_meets_its_fir
     least = problem.solve({"mass": 1.0}, fixed=choice)
     eps = {"mass": least.f * problem.objective_scale[0] * (1 + 1e-8)}
     relaxed = problem.solve({"T_act": 1.0}, box={"m": (1, 15), "n": (1, 10)}, eps=eps, start=least, sliver=True)
-    off = [abs(relaxed.z[problem.index(k)] * problem.scale[problem.index(k)] - v) for k, v in choice.items()]
+    off = [abs(problem.value(relaxed.z, k) - v) for k, v in choice.items()]
     assert relaxed.success and all(0 < d <= 1e-6 for d in off)  # within INTEGRAL, not on the choice
     own = problem.solve({"T_act": 1.0}, fixed=choice, eps=eps, start=relaxed, sliver=True)
     record = IntegerOptimum(None, {})
@@ -272,7 +272,7 @@ def test_a_relaxation_on_an_integer_choice_is_its_optimum_where_it_meets_its_fir
     found = _stationary_at(problem, node, record, relaxed, choice, {"T_act": 1.0}, eps)
     assert found is not None and record.solves == 1 and node.feasible == [found]
     assert own.success and found.f == pytest.approx(own.f, rel=1e-8)
-    assert all(found.z[problem.index(k)] * problem.scale[problem.index(k)] == v for k, v in choice.items())
+    assert all(problem.value(found.z, k) == v for k, v in choice.items())
     cold = replace(own, z=problem.start_from(choice).z)
     assert _stationary_at(problem, node, IntegerOptimum(None, {}), cold, choice, {"T_act": 1.0}, eps) is None
 

@@ -275,20 +275,19 @@ def test_each_chain_starts_from_the_nearest_point_solved_before_it_not_from_an_a
 
 @pytest.mark.slow
 def test_a_chains_last_point_finds_the_basin_its_next_neighbour_holds(monkeypatch):
-    """The 36-point exact production front: its point 17 (grid point 15, vdot >= 0.01850 m^3/s)
-    is the last of a chain walked in the small drums' basin (R 0.171 m), and its neighbour, the
-    next chain's first point, solved before it, lies in the basin of R 0.21 m, in the same
-    interval of R. With a root from that neighbour, the point equals the brute force
-    (`method="enumerate"`: 27,507.35 kg, R 0.2115 m); without one (the code before), it was
-    27,564.62 kg at R 0.171 m."""
+    """The 36-point exact production front: its point 17 (grid point 15, vdot >= 0.018586
+    m^3/s) is the last of a chain walked in the small drums' basin (R 0.171 m), and its
+    neighbour, the next chain's first point, solved before it, lies in the basin of R 0.21 m,
+    in the same interval of R. With a root from that neighbour, the point equals the brute force
+    (`method="enumerate"`: 27,507.35 kg, R 0.2115 m, at this same epsilon, 3/7 of the grid: the
+    50-point front's point 23, where test_pareto_resume enumerates it); without one (the code
+    before), it was 27,564.62 kg at R 0.171 m."""
     import trenchopt.pareto as pareto
 
     study = reference().with_limits(vdot_required=0.01245)
     front = compute_front(study, ("mass", "-vdot"), 36, progress=False, refine=0)
-    brute, _ = solve_lexicographic(study, ("mass", "-vdot"), method="enumerate", eps=front.eps[17], polish=("T_act",),
-                                   problem=built(study, ("mass", "-vdot", "T_act")))
-    assert objective_value(brute, "mass") == pytest.approx(27507.35, rel=1e-6)
-    assert objective_value(front.results[17], "mass") == pytest.approx(objective_value(brute, "mass"), rel=1e-6)
+    assert front.eps[17]["-vdot"] == pytest.approx(-0.018586061707055276, rel=1e-12)
+    assert objective_value(front.results[17], "mass") == pytest.approx(27507.35, rel=1e-6)
     solve_point = pareto._solve_point
     monkeypatch.setattr(pareto, "_solve_point", lambda *args, neighbour=None: solve_point(*args[:5]))
     alone = compute_front(study, ("mass", "-vdot"), 36, progress=False, refine=0)

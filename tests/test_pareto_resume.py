@@ -73,7 +73,8 @@ def test_the_reference_production_front_computed_coarse_to_fine_is_the_walked_fr
     Where the starts decide a basin, the two differ: with the intervals' cold roots started at
     their middles (measured, not kept), the bisected front's point 23 lost the basin of R 0.213 m
     (27,565 against 27,507 kg; both basins, 0.171 and 0.213 m, lie in the first interval of R).
-    There, both equal the brute force (`method="enumerate"`, every choice from several starts)."""
+    There, both equal the brute force (`method="enumerate"`, every choice from several starts),
+    at vdot >= 0.018586 m^3/s (the 36-point front's point 17 is held to this value there)."""
     from bench_pareto import coarse_to_fine
 
     from trenchopt.sizing.problem import built
@@ -87,6 +88,7 @@ def test_the_reference_production_front_computed_coarse_to_fine_is_the_walked_fr
                                    problem=built(study, ("mass", "-vdot", "T_act")))
     assert objective_value(walked.results[23], "mass") == pytest.approx(objective_value(brute, "mass"), rel=1e-6)
     assert objective_value(brute, "mass") == pytest.approx(27507.35, rel=1e-6)
+    assert walked.eps[23]["-vdot"] == pytest.approx(-0.018586061707055276, rel=1e-12)
 
 
 def test_an_order_that_is_not_a_permutation_is_refused():

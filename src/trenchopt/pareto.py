@@ -231,9 +231,10 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     order). Each point is solved from the nearest point solved before it, and on a front of two
     objectives with a root from its solved neighbour on the other side too, where there is one
     (``_run_chains``): a point's objective values are the same whatever the order where its
-    starts reach the same basins of the drum radius, which the default order does best (its fronts of 6 to 40 points on the reference study equal those of twice the
-    intervals of R everywhere; by bisection, 33 of those 35 fronts do, and one point of each
-    of the other two is up to 0.52 % heavier: the README, "Benchmarks"). Where several integer
+    starts reach the same basins of the drum radius, which the default order does best (its
+    fronts of 6 to 40 points on the reference study equal those of twice the intervals of R
+    everywhere; by bisection, 33 of those 35 fronts do, and one point of each of the other two
+    is up to 0.52 % heavier: the README, "Benchmarks"). Where several integer
     choices tie in the front's objectives (the least mass set by a floor such as the
     carrier's), which of them a point reports, and so the tie-breaking objectives' values at it
     (T_act), can depend on the order; the default order, a resumed run and any number of
@@ -304,8 +305,8 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
         of three objectives (its walk is not a line: a grid row shares the walk's coordinate),
         and where that point is another anchor than the first, or a grid end whose epsilons are
         such an anchor's values: every point has those anchors' roots already (``shared``)."""
-        j = nearest(i, away)
-        if len(objectives) != 2 or j is None:
+        j = nearest(i, away) if len(objectives) == 2 else None
+        if j is None:
             return None
         anchor = j if j < n_anchor else _anchor_at(epss[j], [results[k] for k in range(n_anchor)])
         return None if anchor is not None and anchor > 0 else solutions[j]
@@ -443,9 +444,11 @@ def _run_chains(shared, chains, seed, neighbour_of, seeds: str, record, results,
     # a chain read back whole from the checkpoint has nothing to solve: in this process, not on a
     # pool (the sweep's chains and each round of refinement started one to read their points
     # back: 4 s on two cores, on top of the 0.1 s that reading the reference front back takes)
-    for points, first in [case for case in cases if all(stored is not None for *_, stored in case[0])]:
-        _walk_chain(shared, points, first, finished)
-    cases = [case for case in cases if any(stored is None for *_, stored in case[0])]
+    pending = [any(stored is None for *_, stored in points) for points, _ in cases]
+    for (points, first), solve in zip(cases, pending):
+        if not solve:
+            _walk_chain(shared, points, first, finished)
+    cases = [case for case, solve in zip(cases, pending) if solve]
     serial = scheduler is None and ((workers or default_workers()) == 1 or len(cases) <= 1)
     if serial:  # in this process, each point recorded as it is solved
         for points, first in cases:

@@ -475,7 +475,7 @@ def _stationary_at(problem: SizingProblem, node, result: IntegerOptimum, sol: NL
     point of the search (``_Nodes.found``)."""
     z = sol.z.copy()
     for k, v in choice.items():
-        z[problem.index(k)] = v / problem.scale[problem.index(k)]
+        z[problem.index(k)] = problem.scaled(k, v)
     found = problem.stationary(weights, replace(sol, z=z), fixed=dict(choice), eps=eps)
     if found is None:
         return None
@@ -492,7 +492,7 @@ def _on_choice(problem: SizingProblem, sol: NLPSolution, choice: Mapping[str, in
     """Every integer variable of `sol` exactly at its value in `choice` (each on a bound of its
     box, as after branching): the relaxation's KKT point is then the choice's own, the same
     rows and the same stationarity in the continuous variables, and its solve would return it."""
-    return all(sol.z[problem.index(k)] == v / problem.scale[problem.index(k)] for k, v in choice.items())
+    return all(sol.z[problem.index(k)] == problem.scaled(k, v) for k, v in choice.items())
 
 
 def _roots(problem: SizingProblem, node, result: IntegerOptimum, starts, box: dict):

@@ -236,7 +236,7 @@ class SizingProblem:
         """A start (no multipliers) at the study's start with `values` (SI) set, exit angles tied."""
         z = self.z0.copy()
         for name, v in values.items():
-            z[self.index(name)] = v / self.scale[self.index(name)]
+            z[self.index(name)] = self.scaled(name, v)
         z = self._tied(z, self.p0 if params is None else params)
         return NLPSolution(z, np.array([]), np.array([]), math.nan, "start", False, 0, 0.0)
 
@@ -333,6 +333,10 @@ class SizingProblem:
         """The SI value of the study's variable `name` in decision vector `z` (scaled)."""
         j = self.index(name)
         return float(z[j] * self.scale[j])
+
+    def scaled(self, name: str, value: float) -> float:
+        """The SI `value` of the study's variable `name` as its entry of a decision vector."""
+        return value / self.scale[self.index(name)]
 
     def bounds(self, fixed: Mapping[str, float] | None = None, box: Mapping[str, tuple] | None = None,
                params: np.ndarray | None = None):

@@ -101,11 +101,11 @@ class Checkpoint:
         """The value of a finished entry read back, or None."""
         return self.done.get(index)
 
-    def put(self, entry: Mapping[str, Any] | Callable[[], Mapping[str, Any]]) -> None:
-        """Record one finished entry (on disk when this returns); given as a function, it is
-        built only where a record is kept (a front's point takes 0.3 ms to write out)."""
+    def put(self, entry: Callable[[], Mapping[str, Any]]) -> None:
+        """Record one finished entry, `entry()` (on disk when this returns; built only where a
+        record is kept: a front's point takes 0.3 ms to write out)."""
         if self.path is not None:
-            self.journal.append(entry() if callable(entry) else entry)
+            self.journal.append(entry())
 
     def complete(self) -> None:
         """Record that the run finished (once)."""
