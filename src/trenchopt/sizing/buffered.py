@@ -1,8 +1,9 @@
-"""A CasADi function (an Ipopt solver) called through CasADi's buffer interface.
+"""A CasADi function (an Ipopt solver, a reading of the model) called through CasADi's buffer interface.
 
 Called with numpy arrays, a CasADi function converts every argument to a CasADi matrix and every
 result back: on the reference study that is about 0.3 ms of a 2.5 ms Ipopt solve, more than
-Ipopt spends in the model's own functions. Through the buffer interface the function reads its
+Ipopt spends in the model's own functions, and 58 of the 60 us a reading of the model's rows
+takes (2.5 us through the buffer). Through the buffer interface the function reads its
 arguments from numpy arrays it holds and writes its results into numpy arrays, in place.
 
 One instance holds one evaluation's memory: it is not for two threads at once (each thread
@@ -51,6 +52,16 @@ class BufferedFunction:
             raise
         self._stats = self._per_call()
         return {name: r.copy() for name, r in self._results.items()}
+
+    def values(self, *args) -> tuple[np.ndarray, ...]:
+        """The results (flat copies, column-major as CasADi stores a matrix) for every argument
+        given in order: a plain function's evaluation, without the statistics of ``__call__``."""
+        if len(args) != len(self._args):
+            raise TypeError(f"{self.function.name()}: {len(self._args)} arguments, {len(args)} given")
+        for a, arg in zip(self._args.values(), args):
+            a[:] = np.ravel(arg)
+        self._call()
+        return tuple(r.copy() for r in self._results.values())
 
     def _per_call(self) -> dict:
         """The memory's statistics, its running counts and times as the last call's alone."""

@@ -161,14 +161,14 @@ class SizingProblem:
         self._ns_names += defined_names(study, self.objectives)  # the study's own expressions (expressions.py)
         if "T_act" not in self._ns_names:
             self._ns_names += ("T_act",)
-        self._outputs = [ca.Function("outputs", [z, p], [ca.vertcat(*(n[k] for k in self._ns_names))])
+        self._outputs = [_reading("outputs", [z, p], [ca.vertcat(*(n[k] for k in self._ns_names))])
                          for n in self._namespaces]
 
         # start: the variables' starts, the exit angle that fits their R and d
-        self._geometry = ca.Function("geometry", [z, p], [ca.vertcat(*(ca.vertcat(n["R"], n["d"])
-                                                                        for n in self._namespaces))])
+        self._geometry = _reading("geometry", [z, p], [ca.vertcat(*(ca.vertcat(n["R"], n["d"])
+                                                                     for n in self._namespaces))])
         self.z0 = self._tied(np.array(start) / self.scale, self.p0)
-        Rd = np.array(self._geometry(self.z0, self.p0)).reshape(-1, 2)
+        Rd = self._geometry.values(self.z0, self.p0)[0].reshape(-1, 2)
 
         # rows: the enabled constraints of every context, then the ties
         self.rows: tuple[Row, ...] = ()
@@ -184,8 +184,8 @@ class SizingProblem:
                 raw.append(r.violation(n))
                 values.append(r.value(n))
                 limits.append(r.limit(n))
-        self.row_values = ca.Function("row_values", [z, p], [ca.vertcat(*values), ca.vertcat(*limits)])
-        v0, l0 = (np.array(a).ravel() for a in self.row_values(self.z0, self.p0))
+        self._row_values = _reading("row_values", [z, p], [ca.vertcat(*values), ca.vertcat(*limits)])
+        v0, l0 = self._row_values.values(self.z0, self.p0)
         self.row_scale = np.array([_magnitude(a, b) for a, b in zip(v0, l0)])
         ties = [n["R"] * kin.depth_ratio_at(n[TIE]) - n["d"] for n in self._namespaces]
         self.tie_scale = np.array([_magnitude(d, 0.0) for _, d in Rd])
@@ -204,8 +204,8 @@ class SizingProblem:
         g_elastic = ca.vertcat(*(scaled_rows[i] - slack[i] for i in range(nr)), *scaled_ties, *scaled_J)
         self._elastic_nlp = {"x": ca.vertcat(z, slack), "p": ca.vertcat(p, w), "f": ca.sum1(slack), "g": g_elastic}
         lam = ca.SX.sym("lam", g.shape[0])
-        self.lagrangian_grad_p = ca.Function("dL_dp", [z, ca.vertcat(p, w), lam], [ca.gradient(f + ca.dot(lam, g), p)])
-        self.row_parameter_jacobian = ca.Function("dg_dp", [z, p], [ca.jacobian(g[:nr], p)])
+        self._lagrangian_grad_p = _reading("dL_dp", [z, ca.vertcat(p, w), lam], [ca.gradient(f + ca.dot(lam, g), p)])
+        self._row_parameter_jacobian = _reading("dg_dp", [z, p], [ca.jacobian(g[:nr], p)])
         self._solvers: dict[tuple, BufferedFunction] = {}
         self._solver(False, False)
         self._newton: ActiveSetNewton | None = None
@@ -227,7 +227,7 @@ class SizingProblem:
     def _tied(self, z: np.ndarray, p: np.ndarray) -> np.ndarray:
         """`z` with each context's exit angle set to fit its R and d."""
         z = z.copy()
-        for ci, (R, d) in enumerate(np.array(self._geometry(z, p)).reshape(-1, 2)):
+        for ci, (R, d) in enumerate(self._geometry.values(z, p)[0].reshape(-1, 2)):
             j = self._tie_columns[ci]
             z[j] = float(kin.exit_angle(min(d / R, 2.0))) / self.scale[j]
         return z
@@ -500,7 +500,7 @@ class SizingProblem:
     def design(self, z: np.ndarray, params: np.ndarray | None = None, context: int = 0) -> dict[str, float]:
         """Every variable and model output of decision vector z in a context (SI)."""
         p = self.p0 if params is None else params
-        values = np.array(self._outputs[context](z[: self.n_vars], p)).ravel()
+        values = self._outputs[context].values(z[: self.n_vars], p)[0]
         out = dict(zip(self._ns_names, map(float, values)))
         n_base = len(self.param_names) // len(self.contexts)
         for i, k in enumerate(self.param_names[:n_base]):
@@ -510,8 +510,7 @@ class SizingProblem:
     def row_table(self, z: np.ndarray, params: np.ndarray | None = None):
         """(value, limit) of every row, SI."""
         p = self.p0 if params is None else params
-        v, l = self.row_values(z[: self.n_vars], p)
-        return np.array(v).ravel(), np.array(l).ravel()
+        return self._row_values.values(z[: self.n_vars], p)
 
     def parameter_gradient(self, sol: NLPSolution, weights: Mapping[str, float],
                            params: np.ndarray | None = None) -> np.ndarray:
@@ -519,13 +518,13 @@ class SizingProblem:
         in units of the weighted, scaled objective."""
         p = self.p0 if params is None else params
         w = np.array([weights.get(k, 0.0) for k in self.objectives])
-        return np.array(self.lagrangian_grad_p(sol.z[: self.n_vars], np.concatenate([p, w]), sol.lam_g)).ravel()
+        return self._lagrangian_grad_p.values(sol.z[: self.n_vars], np.concatenate([p, w]), sol.lam_g)[0]
 
     def row_elasticity_terms(self, sol: NLPSolution, params: np.ndarray | None = None) -> np.ndarray:
         """lam_i * d g_i / d p_k (rows x parameters): each row's share of d f*/d p_k
         (scaled objective), so that rows sharing a parameter are told apart."""
         p = self.p0 if params is None else params
-        jac = np.array(self.row_parameter_jacobian(sol.z[: self.n_vars], p))
+        jac = self._row_parameter_jacobian.values(sol.z[: self.n_vars], p)[0].reshape(self.n_rows, len(p), order="F")
         return sol.lam_g[: self.n_rows, None] * jac
 
     def needs_relaxation(self, sol: NLPSolution) -> bool:
@@ -538,6 +537,11 @@ class SizingProblem:
         if not sol.elastic:
             return np.zeros(self.n_rows)
         return np.maximum(sol.z[self.n_vars:], 0.0) * self.row_scale
+
+
+def _reading(name: str, inputs, outputs) -> BufferedFunction:
+    """A function of the model on numpy arrays (dense results, through the buffer interface)."""
+    return BufferedFunction(ca.Function(name, inputs, [ca.densify(o) for o in outputs]))
 
 
 def _scale(lower: float, upper: float) -> float:
