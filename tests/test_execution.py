@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from trenchopt.execution import run_cases
+from trenchopt.execution import CaseRunner, run_cases
 
 import execution_cases as cases
 
@@ -58,6 +58,45 @@ def test_interrupt_terminates_the_pool():
     with pytest.raises(KeyboardInterrupt):
         run_cases(cases.slow, list(range(40)), shared=0.2, workers=2, chunksize=1, on_outcome=interrupt)
     assert time.perf_counter() - t0 < 20.0  # not the 4 s the 40 cases would take, plus start-up
+    deadline = time.time() + 5
+    while multiprocessing.active_children() and time.time() < deadline:
+        time.sleep(0.05)
+    assert multiprocessing.active_children() == []
+
+
+def test_a_runner_keeps_one_pool_for_its_runs_and_shuts_it_down():
+    """Two runs of one CaseRunner (a front's sweep and a round of its refinement): the same
+    worker processes, which built their state once; none is left after the block."""
+    with CaseRunner(2, workers=2) as runner:
+        first = runner.run(cases.power, [1, 2, 3, 4], chunksize=1)
+        second = runner.run(cases.power, [5, 6, 7, 8], chunksize=1)
+    assert values(first) + values(second) == [2**c for c in range(1, 9)]
+    ok = [o.value for o in first + second]
+    pids = {v["pid"] for v in ok}
+    assert {o.value["pid"] for o in second} <= {o.value["pid"] for o in first} and len(pids) <= 2
+    assert sum(v["fresh"] for v in ok) == len(pids)  # each worker's state built once over both runs
+    assert multiprocessing.active_children() == []
+
+
+def test_a_runner_replaces_a_pool_whose_worker_died():
+    before = set(multiprocessing.active_children())
+    with CaseRunner(None, workers=2) as runner:
+        broken = runner.run(cases.dies_on_three, list(range(6)), chunksize=1)
+        again = runner.run(cases.dies_on_three, [0, 1, 2], chunksize=1)
+    assert not broken[3].ok and "worker process died" in broken[3].error
+    assert [o.value for o in again] == [0, 1, 2]
+    assert set(multiprocessing.active_children()) <= before
+
+
+def test_an_interrupted_run_ends_the_runners_pool():
+    def interrupt(outcome):
+        raise KeyboardInterrupt
+
+    runner = CaseRunner(0.2, workers=2)
+    with pytest.raises(KeyboardInterrupt):
+        with runner:
+            runner.run(cases.slow, [0, 1], chunksize=1)  # the pool is up
+            runner.run(cases.slow, list(range(40)), chunksize=1, on_outcome=interrupt)
     deadline = time.time() + 5
     while multiprocessing.active_children() and time.time() < deadline:
         time.sleep(0.05)

@@ -143,7 +143,7 @@ def test_a_finished_front_read_back_on_two_workers_starts_no_pool(tmp_path, monk
     path = tmp_path / "front.jsonl"
     computed = compute_front(study, objectives, 10, checkpoint=path, progress=False, refine=4, workers=1)
     assert any(kind == "refine" for kind in computed.kinds)
-    monkeypatch.setattr(execution, "run_cases", lambda *a, **k: pytest.fail("a pool started for points read back"))
+    monkeypatch.setattr(execution.CaseRunner, "run", lambda *a, **k: pytest.fail("a pool started for points read back"))
     read = compute_front(study, objectives, 10, checkpoint=path, progress=False, refine=4, workers=2)
     assert read.resumed == len(computed.results)
     assert _masses(read) == _masses(computed)

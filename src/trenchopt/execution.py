@@ -12,7 +12,9 @@ Backends:
 - ``workers=1`` (or one case): in this process, no pool.
 - ``workers=N`` / ``None``: a ``concurrent.futures.ProcessPoolExecutor`` of N processes (None:
   every core this process may use) started by ``forkserver`` where the platform has it, else
-  ``spawn`` (never ``fork``: CasADi, BLAS and Dask threads do not survive a fork).
+  ``spawn`` (never ``fork`` of this process: CasADi, BLAS and Dask threads do not survive a
+  fork; the forkserver has imported the case function's module and run nothing else). A
+  :class:`CaseRunner` keeps its pool for several runs.
 - ``scheduler="tcp://host:8786"``: a running Dask distributed scheduler (``dask.distributed.Client``);
   its workers need trenchopt installed. A ``dask.distributed.Client`` object is accepted too.
 
@@ -70,32 +72,134 @@ def run_cases(fn: Callable[[Any, Any], Any], cases: Sequence, *, shared: Any = N
     `fn` must be importable by the workers (a module-level function). `chunksize`: cases sent
     to a worker at once (default: 1 for few cases, else enough for ~8 chunks per worker, at
     most 64); larger chunks cut the per-task overhead of short cases."""
-    cases = list(cases)
-    if workers is not None and workers < 1:
-        raise ValueError(f"workers={workers}: need at least 1")
-    if scheduler is not None:
-        backend = _run_dask
-    elif (workers or default_workers()) == 1 or len(cases) <= 1:
-        backend = _run_serial
-    else:
-        backend = _run_pool
-    n_workers = workers or default_workers()
-    chunk = chunksize or max(1, min(64, math.ceil(len(cases) / (8 * n_workers))))
-    chunks = [list(range(i, min(i + chunk, len(cases)))) for i in range(0, len(cases), chunk)]
-    outcomes: list[Outcome | None] = [None] * len(cases)
+    with CaseRunner(shared, workers=workers, scheduler=scheduler) as runner:
+        return runner.run(fn, cases, chunksize=chunksize, on_outcome=on_outcome)
 
-    def done(outcome: Outcome) -> None:
-        outcomes[outcome.index] = outcome
-        if on_outcome is not None:
-            on_outcome(outcome)
 
-    if backend is _run_serial:
-        _run_serial(fn, cases, shared, done)
-    elif backend is _run_pool:
-        _run_pool(fn, cases, chunks, shared, n_workers, done)
-    else:
-        _run_dask(fn, cases, chunks, shared, scheduler, done)
-    return outcomes  # type: ignore[return-value]
+class CaseRunner:
+    """``run_cases`` for several runs in turn with the same `shared`, on one backend: a pool
+    (or a Dask client) started at the first run that needs it and kept for the next, until
+    ``close`` (a ``with`` block). A front's sweep and each of its rounds of refinement are
+    runs of their own; a pool for each cost 1.1 to 1.7 s to start (its workers import the
+    model and build its NLP), five of them for the reference study's production front on two
+    cores: 7.0 s against 2.8 s on one. A run that is interrupted or fails in this process
+    ends the pool; a pool whose worker died is replaced at the next run."""
+
+    def __init__(self, shared: Any = None, *, workers: int | None = None, scheduler: Any = None):
+        if workers is not None and workers < 1:
+            raise ValueError(f"workers={workers}: need at least 1")
+        self.shared, self.scheduler = shared, scheduler
+        self.workers = workers or default_workers()
+        self._pool = None  # the local pool, once a run has needed one
+        self._client = None  # the Dask client and the scattered `shared`, likewise
+        self._own_client, self._data = False, None
+
+    def __enter__(self) -> CaseRunner:
+        return self
+
+    def __exit__(self, kind, value, tb) -> None:
+        if kind is None:
+            self.close()
+        else:
+            self._end()
+
+    def run(self, fn: Callable[[Any, Any], Any], cases: Sequence, *, chunksize: int | None = None,
+            on_outcome: Callable[[Outcome], None] | None = None) -> list[Outcome]:
+        """``fn(self.shared, case)`` for every case, as Outcomes in case order (``run_cases``)."""
+        cases = list(cases)
+        chunk = chunksize or max(1, min(64, math.ceil(len(cases) / (8 * self.workers))))
+        chunks = [list(range(i, min(i + chunk, len(cases)))) for i in range(0, len(cases), chunk)]
+        outcomes: list[Outcome | None] = [None] * len(cases)
+
+        def done(outcome: Outcome) -> None:
+            outcomes[outcome.index] = outcome
+            if on_outcome is not None:
+                on_outcome(outcome)
+
+        try:
+            if self.scheduler is not None:
+                self._run_dask(fn, cases, chunks, done)
+            elif self.workers == 1 or len(cases) <= 1:
+                _run_serial(fn, cases, self.shared, done)
+            else:
+                self._run_pool(fn, cases, chunks, done)
+        except BaseException:
+            self._end()
+            raise
+        return outcomes  # type: ignore[return-value]
+
+    def close(self) -> None:
+        """Shut the pool down (its workers finish nothing more: every run has returned)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+        self._close_client()
+
+    def _end(self) -> None:
+        """End the pool's processes now and cancel Dask's work (Ctrl-C, or a failing callback)."""
+        if self._pool is not None:
+            _terminate(self._pool)
+            self._pool = None
+        self._close_client()
+
+    def _run_pool(self, fn, cases, chunks, done) -> None:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
+        if self._pool is not None and getattr(self._pool, "_broken", False):
+            _terminate(self._pool)  # a worker died in the run before: a new pool
+            self._pool = None
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=_context(fn.__module__),
+                                             initializer=_initialise, initargs=(self.shared,))
+        pending = {self._pool.submit(_pool_chunk, fn, [(i, cases[i]) for i in chunk]): chunk for chunk in chunks}
+        # as_completed waits on all the futures once (wait(FIRST_COMPLETED) in a loop sets a
+        # waiter on every pending future each time round: quadratic in the cases, 12.7 ms of
+        # the parent's CPU per case at 10,000 cases, one core of two)
+        for future in as_completed(list(pending)):
+            chunk = pending.pop(future)
+            try:
+                results = future.result()
+            except BrokenProcessPool as err:
+                results = [Outcome(i, error=f"worker process died ({type(err).__name__}: {err})")
+                           for i in chunk]
+            for outcome in results:
+                done(outcome)
+
+    def _run_dask(self, fn, cases, chunks, done) -> None:
+        from distributed import Client, as_completed
+
+        if self._client is None:
+            own = not isinstance(self.scheduler, Client)
+            try:
+                client = Client(self.scheduler) if own else self.scheduler
+            except (OSError, TimeoutError, ValueError, TypeError) as err:
+                raise InputError(f"--scheduler {self.scheduler!r}: no Dask scheduler answers there ({err}); give "
+                                 "the address of a running one, e.g. tcp://10.0.0.5:8786, or leave it out for "
+                                 "this machine's cores") from None
+            self._client, self._own_client = client, own
+            self._data = None if self.shared is None else client.scatter(self.shared, broadcast=True, hash=False)
+        client = self._client
+        futures = [client.submit(_call_chunk, fn, self._data, [(i, cases[i]) for i in chunk], pure=False)
+                   for chunk in chunks]
+        owner = {f.key: chunk for f, chunk in zip(futures, chunks)}
+        try:
+            for future in as_completed(futures):
+                try:
+                    results = future.result()
+                except Exception as err:  # e.g. KilledWorker: the task's worker died repeatedly
+                    results = [Outcome(i, error=f"Dask task failed ({type(err).__name__}: {err})")
+                               for i in owner[future.key]]
+                for outcome in results:
+                    done(outcome)
+        except BaseException:
+            client.cancel(futures)
+            raise
+
+    def _close_client(self) -> None:
+        if self._client is not None and self._own_client:
+            self._client.close()
+        self._client, self._data = None, None
 
 
 def _call(fn, shared, index: int, case) -> Outcome:
@@ -140,37 +244,35 @@ def _pool_chunk(fn, items) -> list[Outcome]:
     return _call_chunk(fn, _SHARED.get("value"), items)
 
 
-def _context():
+def start_server(fn: Callable, workers: int | None = None, scheduler: Any = None) -> None:
+    """Start the server that forks a local pool's workers for runs of `fn` now, where they would
+    use one (several workers, no Dask): its import of the model's modules (about 1 s) then goes
+    on beside this process's own work until its first pool (a front's anchors and skeleton)."""
+    if scheduler is None and (workers or default_workers()) > 1:
+        import multiprocessing.forkserver
+
+        if _context(fn.__module__).get_start_method() == "forkserver":
+            multiprocessing.forkserver.ensure_running()
+
+
+def _context(preload: str):
+    """The pool's start method: forkserver, its server importing PRELOAD and `preload` (the case
+    function's module) before it forks the first worker. Every worker of this process's pools
+    is then a fork of a process that has the model's modules loaded and has run nothing else,
+    where each would import them itself (0.7 to 1 s a pool on two cores: a front's pool on two
+    cores was slower than one core, 2.6 s against 2.1 s for the reference production front;
+    1.4 s against 2.7 s with them preloaded). The server starts once per process, at its first
+    pool: a later pool's case module, if another, is imported by its workers."""
     import multiprocessing
 
-    methods = multiprocessing.get_all_start_methods()
-    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload([*PRELOAD, preload])
+    return context
 
 
-def _run_pool(fn, cases, chunks, shared, workers: int, done) -> None:
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from concurrent.futures.process import BrokenProcessPool
-
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(chunks)), mp_context=_context(),
-                               initializer=_initialise, initargs=(shared,))
-    pending = {pool.submit(_pool_chunk, fn, [(i, cases[i]) for i in chunk]): chunk for chunk in chunks}
-    try:
-        # as_completed waits on all the futures once (wait(FIRST_COMPLETED) in a loop sets a
-        # waiter on every pending future each time round: quadratic in the cases, 12.7 ms of
-        # the parent's CPU per case at 10,000 cases, one core of two)
-        for future in as_completed(list(pending)):
-            chunk = pending.pop(future)
-            try:
-                results = future.result()
-            except BrokenProcessPool as err:
-                results = [Outcome(i, error=f"worker process died ({type(err).__name__}: {err})")
-                           for i in chunk]
-            for outcome in results:
-                done(outcome)
-    except BaseException:
-        _terminate(pool)
-        raise
-    pool.shutdown(wait=True)
+PRELOAD = ("trenchopt.sizing.solve",)  # the sizing NLP, Ipopt and the compiled Newton kernels: every case's
 
 
 def _terminate(pool) -> None:
@@ -182,36 +284,3 @@ def _terminate(pool) -> None:
             p.terminate()
     for p in processes:
         p.join(timeout=5)
-
-
-# -- Dask distributed -----------------------------------------------------------------------
-def _run_dask(fn, cases, chunks, shared, scheduler, done) -> None:
-    from distributed import Client, as_completed
-
-    own = not isinstance(scheduler, Client)
-    try:
-        client = Client(scheduler) if own else scheduler
-    except (OSError, TimeoutError, ValueError, TypeError) as err:
-        raise InputError(f"--scheduler {scheduler!r}: no Dask scheduler answers there ({err}); give the "
-                         "address of a running one, e.g. tcp://10.0.0.5:8786, or leave it out for this "
-                         "machine's cores") from None
-    futures = []
-    try:
-        data = None if shared is None else client.scatter(shared, broadcast=True, hash=False)
-        futures = [client.submit(_call_chunk, fn, data, [(i, cases[i]) for i in chunk], pure=False)
-                   for chunk in chunks]
-        owner = {f.key: chunk for f, chunk in zip(futures, chunks)}
-        for future in as_completed(futures):
-            try:
-                results = future.result()
-            except Exception as err:  # e.g. KilledWorker: the task's worker died repeatedly
-                results = [Outcome(i, error=f"Dask task failed ({type(err).__name__}: {err})")
-                           for i in owner[future.key]]
-            for outcome in results:
-                done(outcome)
-    except BaseException:
-        client.cancel(futures)
-        raise
-    finally:
-        if own:
-            client.close()

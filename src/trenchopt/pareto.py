@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InfeasibleError, InputError, SolverError
-from .execution import default_workers
+from .execution import CaseRunner, start_server
 from .interrupts import check as check_interrupted
 from .indicators import DEFAULT_REFERENCE, Normalisation, hypervolume, knee, non_dominated
 
@@ -257,6 +257,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     # the study's own objectives break ties: they set the continuous variables (T_act, say) that
     # the front's objectives leave free, at each point's integer choice
     ties = tuple(o for o in study.objective if o not in objectives)
+    start_server(_chain_case, workers, scheduler)  # a pool's server, importing beside the anchors' solves
     problem = built(study, objectives + ties)
     record = _Checkpoint(checkpoint, study, objectives, points, resume, restart, refine=(refine, resolution))
     results: dict[int, SizingResult] = {}
@@ -345,24 +346,26 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
             if point is not None:
                 record.put(i, "sweep", e, *point)
                 done[i] = point
-    _run_chains(shared, [[(i, kinds[i], epss[i], done.get(i)) for i in chain] for chain in chains], seed, neighbour_of,
-                "live" if order is not None else "skeleton", record, results, solutions, bar, workers, scheduler,
-                on_point)
-    bar.close()
-    # adaptive refinement (two objectives): rounds of points, one in every gap wider than the
-    # resolution, each from the nearest point solved before its round
-    while refine and len(objectives) == 2:
-        added = _refinement(results, epss, objectives, refine, resolution)
-        if not added:
-            break
-        chain_points = []
-        for e in added:
-            i = max(epss) + 1
-            epss[i], kinds[i] = e, "refine"
-            chain_points.append([(i, "refine", e, record.get(i) if record.get(i)[0] is not None else None)])
-        _run_chains(shared, chain_points, seed, neighbour_of, "round", record, results, solutions, None, workers, scheduler,
+    runner = CaseRunner(shared, workers=workers, scheduler=scheduler)  # one pool for the sweep and every round
+    with runner:
+        _run_chains(shared, [[(i, kinds[i], epss[i], done.get(i)) for i in chain] for chain in chains], seed,
+                    neighbour_of, "live" if order is not None else "skeleton", record, results, solutions, bar, runner,
                     on_point)
-        refine -= len(added)
+        bar.close()
+        # adaptive refinement (two objectives): rounds of points, one in every gap wider than the
+        # resolution, each from the nearest point solved before its round
+        while refine and len(objectives) == 2:
+            added = _refinement(results, epss, objectives, refine, resolution)
+            if not added:
+                break
+            chain_points = []
+            for e in added:
+                i = max(epss) + 1
+                epss[i], kinds[i] = e, "refine"
+                chain_points.append([(i, "refine", e, record.get(i) if record.get(i)[0] is not None else None)])
+            _run_chains(shared, chain_points, seed, neighbour_of, "round", record, results, solutions, None, runner,
+                        on_point)
+            refine -= len(added)
     record.complete()
     # anchors first, then every other point along the walk (refinement points in their gaps)
     total = list(range(n_anchor)) + sorted(epss, key=lambda i: (walk(epss[i]), i))
@@ -398,7 +401,7 @@ def _integers(study: Study, result: SizingResult) -> dict | None:
     return {k: int(round(result.design[k])) for k in ("m", "n") if k in study.variables} or None
 
 
-def _run_chains(shared, chains, seed, neighbour_of, seeds: str, record, results, solutions, bar, workers, scheduler,
+def _run_chains(shared, chains, seed, neighbour_of, seeds: str, record, results, solutions, bar, runner: CaseRunner,
                 on_point) -> None:
     """Solve chains of points; each chain's points in turn, the first from `seed`, evaluated
     where `seeds` says: "round", when the chains are handed out, before any of them runs (a
@@ -449,20 +452,18 @@ def _run_chains(shared, chains, seed, neighbour_of, seeds: str, record, results,
         if not solve:
             _walk_chain(shared, points, first, finished)
     cases = [case for case, solve in zip(cases, pending) if solve]
-    serial = scheduler is None and ((workers or default_workers()) == 1 or len(cases) <= 1)
+    serial = runner.scheduler is None and (runner.workers == 1 or len(cases) <= 1)
     if serial:  # in this process, each point recorded as it is solved
         for points, first in cases:
             _walk_chain(shared, points, first, finished)
         return
-    from .execution import run_cases
-
     def recorded(outcome):
         if not outcome.ok:
             raise SolverError(f"a segment of the front failed in its worker: {outcome.error}")
         for (i, kind, eps, stored), (r, sol) in zip(cases[outcome.index][0], outcome.value):
             finished(i, kind, eps, r, sol, fresh=stored is None)
 
-    run_cases(_chain_case, cases, shared=shared, workers=workers, scheduler=scheduler, on_outcome=recorded)
+    runner.run(_chain_case, cases, on_outcome=recorded)
 
 
 def _walked_on(study: Study, first: int, results, solutions, seed, nxt: int):
