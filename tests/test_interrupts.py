@@ -258,3 +258,41 @@ def test_an_interrupted_run_ends_in_one_line_though_a_pool_left_a_semaphore(tmp_
     # run() waits until every writer of the pipe, the tracker too, has closed it: no wait needed
     assert proc.returncode == 130
     assert proc.stderr.strip().splitlines() == ["trenchopt: interrupted"]
+
+
+def _forkserver_of(session: int) -> int | None:
+    """The pid of the multiprocessing forkserver in process session `session`, if one runs."""
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/cmdline", "rb") as f:
+                cmdline = f.read()
+            if b"multiprocessing.forkserver import main" in cmdline and os.getsid(int(entry)) == session:
+                return int(entry)
+        except (OSError, ProcessLookupError):
+            continue
+    return None
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs /proc")
+def test_ctrl_c_at_the_terminal_while_the_pools_server_imports_the_model(small, tmp_path):
+    """Ctrl-C at a terminal reaches every process of the run's group, the forkserver of its
+    pool too, which spends about a second importing the model before it forks a worker: a
+    KeyboardInterrupt there printed its traceback under "trenchopt: interrupted" (8 to 51
+    lines in 3 of 8 runs). The server starts with SIGINT blocked; the run still ends at once."""
+    path, _ = small
+    for k in range(3):
+        proc = subprocess.Popen([sys.executable, "-m", "trenchopt.cli", "pareto", str(path), "--out",
+                                 str(tmp_path / f"out{k}"), "--format", "md", "--workers", "2"],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+        deadline = time.monotonic() + 60
+        while _forkserver_of(proc.pid) is None and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.002)
+        time.sleep(0.1 * k)  # within its import (about 1 s)
+        t0 = time.monotonic()
+        os.killpg(proc.pid, signal.SIGINT)
+        code = proc.wait(timeout=60)
+        seconds = time.monotonic() - t0
+        err = proc.stderr.read()  # every writer gone: the server and its workers too
+        _assert_interrupted(code, seconds, err, k)

@@ -28,6 +28,7 @@ order): a checkpoint or a progress bar hooks in there.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import signal
@@ -138,6 +139,7 @@ class CaseRunner:
     def _end(self) -> None:
         """End the pool's processes now and cancel Dask's work (Ctrl-C, or a failing callback)."""
         if self._pool is not None:
+            _stop_server()
             _terminate(self._pool)
             self._pool = None
         self._close_client()
@@ -244,35 +246,62 @@ def _pool_chunk(fn, items) -> list[Outcome]:
     return _call_chunk(fn, _SHARED.get("value"), items)
 
 
+# what a pool's server imports before its first fork: the sizing NLP, Ipopt and the compiled
+# Newton kernels, which every case function of this package needs
+PRELOAD = ("trenchopt.sizing.solve",)
+
+
 def start_server(fn: Callable, workers: int | None = None, scheduler: Any = None) -> None:
     """Start the server that forks a local pool's workers for runs of `fn` now, where they would
     use one (several workers, no Dask): its import of the model's modules (about 1 s) then goes
     on beside this process's own work until its first pool (a front's anchors and skeleton)."""
     if scheduler is None and (workers or default_workers()) > 1:
-        import multiprocessing.forkserver
-
-        if _context(fn.__module__).get_start_method() == "forkserver":
-            multiprocessing.forkserver.ensure_running()
+        _context(fn.__module__)
 
 
 def _context(preload: str):
-    """The pool's start method: forkserver, its server importing PRELOAD and `preload` (the case
-    function's module) before it forks the first worker. Every worker of this process's pools
-    is then a fork of a process that has the model's modules loaded and has run nothing else,
-    where each would import them itself (0.7 to 1 s a pool on two cores: a front's pool on two
-    cores was slower than one core, 2.6 s against 2.1 s for the reference production front;
-    1.4 s against 2.7 s with them preloaded). The server starts once per process, at its first
-    pool: a later pool's case module, if another, is imported by its workers."""
+    """The pool's start method, ready: forkserver, its server importing PRELOAD and `preload`
+    (the case function's module) before it forks the first worker, else spawn. Every worker of
+    this process's pools is then a fork of a process that has the model's modules loaded and
+    has run nothing else, where each would import them itself (0.7 to 1 s a pool on two
+    cores: 1.7-2.2 s instead of 2.6-3.2 s for each of the reference study's two fronts on two
+    workers). The server starts once per process, at its first pool (a later pool's case
+    module, if another, is imported by its workers), with SIGINT blocked, as multiprocessing
+    starts its resource tracker: a Ctrl-C at the terminal, which reaches every process of the
+    run, neither stops its import with a traceback nor reaches the workers it forks (they
+    leave it to this process, as ``_initialise`` says)."""
     import multiprocessing
+    import multiprocessing.forkserver
+    import multiprocessing.resource_tracker
 
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     context = multiprocessing.get_context("forkserver")
     context.set_forkserver_preload([*PRELOAD, preload])
+    # the server inherits this thread's signal mask; the resource tracker's start, which the
+    # server's would begin with, unblocks SIGINT after its own (so it goes first)
+    multiprocessing.resource_tracker.ensure_running()
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        multiprocessing.forkserver.ensure_running()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)  # a Ctrl-C meanwhile is delivered now
     return context
 
 
-PRELOAD = ("trenchopt.sizing.solve",)  # the sizing NLP, Ipopt and the compiled Newton kernels: every case's
+def _stop_server() -> None:
+    """Stop the forkserver at once, with the forks it has not made yet (a pool ended by Ctrl-C
+    while the server still imports: a worker forked after this process had let go of the pool
+    would print a traceback). multiprocessing starts a new one for the next pool."""
+    import multiprocessing.forkserver
+
+    server = getattr(multiprocessing.forkserver, "_forkserver", None)
+    pid = getattr(server, "_forkserver_pid", None)
+    if pid is None or not hasattr(server, "_stop"):  # not started, or not the server this was written for
+        return
+    with contextlib.suppress(OSError):
+        os.kill(pid, signal.SIGKILL)
+    server._stop()
 
 
 def _terminate(pool) -> None:
