@@ -55,6 +55,7 @@ from pathlib import Path
 
 import numpy as np
 
+from trenchopt.execution import default_workers
 from trenchopt.indicators import Normalisation, hypervolume, non_dominated
 from trenchopt.pareto import compute_front, objective_value
 from trenchopt.sizing.problem import SizingProblem
@@ -130,16 +131,16 @@ def run_nsga2(problem, repair, pop: int, gens: int, seed: int, trace: list | Non
 
 
 def timed_front(study, points: int, trace: list | None = None, **options):
-    """compute_front on one core (workers=1), a 50-point grid (refine=0: the targets' front);
-    `trace` gets (seconds since the start, point index) as each point is solved."""
+    """compute_front on one core (workers=1, unless given), a 50-point grid (refine=0: the
+    targets' front); `trace` gets (seconds since the start, point index) as each point is solved."""
     t0 = time.perf_counter()
 
     def clock(i, r):
         if trace is not None:
             trace.append((time.perf_counter() - t0, i))
 
-    return compute_front(study, OBJECTIVES, points, progress=False, refine=options.pop("refine", 0), workers=1,
-                         on_point=clock, **options)
+    return compute_front(study, OBJECTIVES, points, progress=False, refine=options.pop("refine", 0),
+                         workers=options.pop("workers", 1), on_point=clock, **options)
 
 
 def coarse_to_fine(n: int) -> list[int]:
@@ -325,10 +326,16 @@ def main(argv=None) -> int:
     repair = integer_repair(np.flatnonzero(npp.integer))
     timed_front(study, points)  # warm-ups: imports, Ipopt's plugin, pymoo's imports
     timed_front(cont_study, points)
+    cores = min(2, default_workers())  # informative: the same fronts on the machine's cores (two at most)
+    if cores > 1:
+        timed_front(study, points, workers=cores)  # the pool's server, which imports the model once
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         run_nsga2(pproblem, repair, args.pop, 3, args.seed)
     t_front, t_coarse, t_cont, t_ga = Timing(), Timing(), Timing(), Timing()
+    t_front2, t_cont2 = Timing(), Timing()
+    traces2: list[list] = []
+    fronts2, conts2 = [], []
     traces: list[list] = []
     coarse_traces: list[list] = []
     ga_traces: list[list] = []
@@ -339,6 +346,10 @@ def main(argv=None) -> int:
         coarse_traces.append([])
         coarse.append(t_coarse.run(timed_front, study, points, coarse_traces[-1], order=coarse_to_fine(points)))
         conts.append(t_cont.run(timed_front, cont_study, points))
+        if cores > 1:
+            traces2.append([])
+            fronts2.append(t_front2.run(timed_front, study, points, traces2[-1], workers=cores))
+            conts2.append(t_cont2.run(timed_front, cont_study, points, workers=cores))
         ga_traces.append([])
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -515,6 +526,16 @@ def main(argv=None) -> int:
     print(f"(time to NSGA-II's final hypervolume: coarse to fine {fmt_s(reach)} (whole front "
           f"{fmt_s(t_coarse.median)}, the walked front's points to 1e-6 in mass: largest difference "
           f"{same:.1e}); walking along the front {fmt_s(reach_walk)})")
+    if cores > 1:
+        reaches2 = [time_to_reach(hv_trace_trenchopt(f, tr, norm), hv_n) for f, tr in zip(fronts2, traces2)]
+        print(f"(informative, the same fronts on {cores} worker processes, one pool each, its server started "
+              f"once per process: exact {fmt_s(t_front2.median)}, {t_ga.ratio(t_front2):.2f}x NSGA-II; "
+              f"m, n fixed {fmt_s(t_cont2.median)}, {t_ga.ratio(t_cont2):.2f}x; walking along the exact front to "
+              f"NSGA-II's final hypervolume {fmt_s(float(np.median(reaches2)))}, "
+              f"{float(np.median([g / r for g, r in zip(t_ga.wall, reaches2)])):.2f}x)")
+        for label, one, many in (("exact", front, fronts2[-1]), ("m, n fixed", cont, conts2[-1])):
+            if [r.design for r in one.results] != [r.design for r in many.results]:
+                problems.append(f"the {label} front on {cores} workers is not the one-core front")
     print(f"(informative: the default front, {points // 2} grid points then up to {points - points // 2} "
           f"adaptive ones: {len(adaptive.results)} points, {fmt_s(t_adapt.median)}, hypervolume "
           f"{hv(front_arrays(adaptive)[1], norm):.5f}; the curves: {args.out / 'hv_vs_time.png'})")

@@ -247,8 +247,9 @@ def _pool_chunk(fn, items) -> list[Outcome]:
 
 
 # what a pool's server imports before its first fork: the sizing NLP, Ipopt and the compiled
-# Newton kernels, which every case function of this package needs
-PRELOAD = ("trenchopt.sizing.solve",)
+# Newton kernels, which every case function of this package needs, and scipy.optimize, which
+# the first-order check imports at its first call (0.37 s, in each worker of each pool before)
+PRELOAD = ("trenchopt.sizing.solve", "scipy.optimize")
 
 
 def start_server(fn: Callable, workers: int | None = None, scheduler: Any = None) -> None:
