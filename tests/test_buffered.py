@@ -38,3 +38,21 @@ def test_an_argument_left_out_takes_the_default_and_an_unknown_one_is_refused():
     assert float(cold["g"][0]) == pytest.approx(1.0, abs=1e-7)
     with pytest.raises(TypeError, match="x_init"):
         buffered(x_init=np.zeros(3))
+
+
+def test_values_equal_a_plain_call_and_a_wrong_size_is_refused():
+    """A model reading through the buffer (BufferedFunction.values): the plain call's results,
+    a matrix column-major as CasADi stores it; an argument of the wrong size is an error, not
+    a broadcast."""
+    x = ca.SX.sym("x", 3)
+    p = ca.SX.sym("p", 2)
+    f = ca.Function("reading", [x, p], [ca.densify(ca.jacobian(ca.vertcat(x[0] * p[1], ca.sin(x[2]) + p[0]), x)),
+                                        ca.densify(ca.sumsqr(x) * p[0])])
+    buffered = BufferedFunction(f)
+    xv, pv = np.array([0.3, -1.2, 2.0]), np.array([1.5, -0.4])
+    jac, value = buffered.values(xv, pv)
+    expected_jac, expected_value = (np.array(r) for r in f(xv, pv))
+    assert jac.reshape(expected_jac.shape, order="F") == pytest.approx(expected_jac, rel=0, abs=0)
+    assert value == pytest.approx(expected_value.ravel(), rel=0, abs=0)
+    with pytest.raises(ValueError, match="argument 1 has 3 entries, expected 2"):
+        buffered.values(xv, np.zeros(3))

@@ -64,18 +64,29 @@ def test_interrupt_terminates_the_pool():
     assert multiprocessing.active_children() == []
 
 
-def test_a_runner_keeps_one_pool_for_its_runs_and_shuts_it_down():
-    """Two runs of one CaseRunner (a front's sweep and a round of its refinement): the same
-    worker processes, which built their state once; none is left after the block."""
+def test_a_runner_keeps_one_pool_for_its_runs_and_shuts_it_down(monkeypatch):
+    """Two runs of one CaseRunner (a front's sweep and a round of its refinement): one pool, its
+    workers' state built once each over both runs; none of them left after the block."""
+    import concurrent.futures
+
+    pools = []
+
+    class Counted(concurrent.futures.ProcessPoolExecutor):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            pools.append(self)
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", Counted)
     with CaseRunner(2, workers=2) as runner:
         first = runner.run(cases.power, [1, 2, 3, 4], chunksize=1)
         second = runner.run(cases.power, [5, 6, 7, 8], chunksize=1)
+        workers = list(pools[0]._processes.values())
     assert values(first) + values(second) == [2**c for c in range(1, 9)]
+    assert len(pools) == 1
     ok = [o.value for o in first + second]
     pids = {v["pid"] for v in ok}
-    assert {o.value["pid"] for o in second} <= {o.value["pid"] for o in first} and len(pids) <= 2
-    assert sum(v["fresh"] for v in ok) == len(pids)  # each worker's state built once over both runs
-    assert multiprocessing.active_children() == []
+    assert len(pids) <= 2 and sum(v["fresh"] for v in ok) == len(pids)  # state built once per worker
+    assert pids <= {p.pid for p in workers} and not any(_running(p.pid) for p in workers)
 
 
 def test_a_runner_replaces_a_pool_whose_worker_died():
@@ -96,11 +107,33 @@ def test_an_interrupted_run_ends_the_runners_pool():
     with pytest.raises(KeyboardInterrupt):
         with runner:
             runner.run(cases.slow, [0, 1], chunksize=1)  # the pool is up
+            # held: a worker also ends once the run's handle on it is gone (its watch thread)
+            processes = list(runner._pool._processes.values())
             runner.run(cases.slow, list(range(40)), chunksize=1, on_outcome=interrupt)
     deadline = time.time() + 5
-    while multiprocessing.active_children() and time.time() < deadline:
+    while any(_running(p.pid) for p in processes) and time.time() < deadline:
         time.sleep(0.05)
-    assert multiprocessing.active_children() == []
+    assert processes and not any(_running(p.pid) for p in processes)
+
+
+def test_a_failed_run_leaves_another_runners_pool_working():
+    """The forkserver forks every pool's workers: a run that fails (here its callback) ends its
+    own pool, not the server that another live pool's workers depend on."""
+    def fail(outcome):
+        raise RuntimeError("a checkpoint that cannot be written")
+
+    import threading
+
+    with CaseRunner(0.1, workers=2) as other:
+        other.run(cases.slow, [0, 1], chunksize=1)  # a live pool
+        running = []
+        thread = threading.Thread(target=lambda: running.extend(other.run(cases.slow, list(range(12)), chunksize=1)))
+        thread.start()  # its cases in flight while the other run fails
+        with pytest.raises(RuntimeError):
+            with CaseRunner(0.05, workers=2) as failing:
+                failing.run(cases.slow, list(range(6)), chunksize=1, on_outcome=fail)
+        thread.join(timeout=60)
+    assert len(running) == 12 and all(o.ok for o in running), [o.error for o in running if not o.ok][:1]
 
 
 @pytest.fixture(scope="module")

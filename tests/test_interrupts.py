@@ -294,5 +294,5 @@ def test_ctrl_c_at_the_terminal_while_the_pools_server_imports_the_model(small, 
         os.killpg(proc.pid, signal.SIGINT)
         code = proc.wait(timeout=60)
         seconds = time.monotonic() - t0
-        err = proc.stderr.read()  # every writer gone: the server and its workers too
+        _, err = proc.communicate(timeout=30)  # until every writer is gone: the server and its workers too
         _assert_interrupted(code, seconds, err, k)

@@ -41,6 +41,8 @@ from typing import Any
 from .errors import InputError
 
 _SHARED: dict[str, Any] = {}  # what the pool initializer received, in each worker process
+_LIVE_POOLS = 0  # this process's CaseRunner pools not yet shut down or ended
+_POOLS_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -102,7 +104,7 @@ class CaseRunner:
         if kind is None:
             self.close()
         else:
-            self._end()
+            self._end(interrupted=issubclass(kind, KeyboardInterrupt))
 
     def run(self, fn: Callable[[Any, Any], Any], cases: Sequence, *, chunksize: int | None = None,
             on_outcome: Callable[[Outcome], None] | None = None) -> list[Outcome]:
@@ -124,8 +126,8 @@ class CaseRunner:
                 _run_serial(fn, cases, self.shared, done)
             else:
                 self._run_pool(fn, cases, chunks, done)
-        except BaseException:
-            self._end()
+        except BaseException as err:
+            self._end(interrupted=isinstance(err, KeyboardInterrupt))
             raise
         return outcomes  # type: ignore[return-value]
 
@@ -133,27 +135,41 @@ class CaseRunner:
         """Shut the pool down (its workers finish nothing more: every run has returned)."""
         if self._pool is not None:
             self._pool.shutdown(wait=True)
-            self._pool = None
+            self._let_go()
         self._close_client()
 
-    def _end(self) -> None:
-        """End the pool's processes now and cancel Dask's work (Ctrl-C, or a failing callback)."""
+    def _end(self, interrupted: bool = False) -> None:
+        """End the pool's processes now and cancel Dask's work (Ctrl-C, or a failing callback).
+        Interrupted, with no other pool of this process live: the forkserver too, with the
+        forks it has not made yet (see _stop_server)."""
         if self._pool is not None:
-            _stop_server()
-            _terminate(self._pool)
-            self._pool = None
+            _terminate(self._pool)  # first: once the server is gone, its workers look ended
+            last = self._let_go()
+            if interrupted and last:
+                _stop_server()
         self._close_client()
+
+    def _let_go(self) -> bool:
+        """Forget the pool; True where it was this process's last live one."""
+        global _LIVE_POOLS
+        self._pool = None
+        with _POOLS_LOCK:
+            _LIVE_POOLS -= 1
+            return _LIVE_POOLS == 0
 
     def _run_pool(self, fn, cases, chunks, done) -> None:
         from concurrent.futures import ProcessPoolExecutor, as_completed
         from concurrent.futures.process import BrokenProcessPool
 
+        global _LIVE_POOLS
         if self._pool is not None and getattr(self._pool, "_broken", False):
             _terminate(self._pool)  # a worker died in the run before: a new pool
-            self._pool = None
+            self._let_go()
         if self._pool is None:
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=_context(fn.__module__),
                                              initializer=_initialise, initargs=(self.shared,))
+            with _POOLS_LOCK:
+                _LIVE_POOLS += 1
         pending = {self._pool.submit(_pool_chunk, fn, [(i, cases[i]) for i in chunk]): chunk for chunk in chunks}
         # as_completed waits on all the futures once (wait(FIRST_COMPLETED) in a loop sets a
         # waiter on every pending future each time round: quadratic in the cases, 12.7 ms of
@@ -293,16 +309,19 @@ def _context(preload: str):
 def _stop_server() -> None:
     """Stop the forkserver at once, with the forks it has not made yet (a pool ended by Ctrl-C
     while the server still imports: a worker forked after this process had let go of the pool
-    would print a traceback). multiprocessing starts a new one for the next pool."""
+    would print a traceback). Only where no pool of this process is live: their workers are
+    the server's, and its end would break them. multiprocessing starts a new one for the next
+    pool."""
     import multiprocessing.forkserver
 
     server = getattr(multiprocessing.forkserver, "_forkserver", None)
     pid = getattr(server, "_forkserver_pid", None)
     if pid is None or not hasattr(server, "_stop"):  # not started, or not the server this was written for
         return
-    with contextlib.suppress(OSError):
+    with contextlib.suppress(OSError):  # gone already
         os.kill(pid, signal.SIGKILL)
-    server._stop()
+    with contextlib.suppress(OSError):  # reaped by someone else (ChildProcessError)
+        server._stop()
 
 
 def _terminate(pool) -> None:

@@ -257,9 +257,10 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     # the study's own objectives break ties: they set the continuous variables (T_act, say) that
     # the front's objectives leave free, at each point's integer choice
     ties = tuple(o for o in study.objective if o not in objectives)
-    start_server(_chain_case, workers, scheduler)  # a pool's server, importing beside the anchors' solves
     problem = built(study, objectives + ties)
     record = _Checkpoint(checkpoint, study, objectives, points, resume, restart, refine=(refine, resolution))
+    if not record.finished and (points > SEGMENT or refine > 1):  # chains or rounds that a pool may take
+        start_server(_chain_case, workers, scheduler)  # a pool's server, importing beside the anchors' solves
     results: dict[int, SizingResult] = {}
     solutions: dict[int, NLPSolution] = {}  # point -> its final NLP solution (of this run or the checkpoint)
     n_anchor = len(objectives)
@@ -560,6 +561,7 @@ class _Checkpoint:
                                   others="another study or front", entry=self._point, resume=resume,
                                   restart=restart, item="point")
         self.resumed = self._record.resumed
+        self.finished = self._record.finished  # read back whole: nothing to solve
 
     def _point(self, entry) -> tuple[int, tuple[SizingResult, NLPSolution | None]]:
         from .sizing.result_schema import VERSION_KEY, ResultError

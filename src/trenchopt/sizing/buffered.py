@@ -58,7 +58,9 @@ class BufferedFunction:
         given in order: a plain function's evaluation, without the statistics of ``__call__``."""
         if len(args) != len(self._args):
             raise TypeError(f"{self.function.name()}: {len(self._args)} arguments, {len(args)} given")
-        for a, arg in zip(self._args.values(), args):
+        for k, (a, arg) in enumerate(zip(self._args.values(), args)):
+            if np.size(arg) != a.size:
+                raise ValueError(f"{self.function.name()}: argument {k} has {np.size(arg)} entries, expected {a.size}")
             a[:] = np.ravel(arg)
         self._call()
         return tuple(r.copy() for r in self._results.values())
