@@ -1,7 +1,7 @@
-"""Shared inputs for the validation suite.
+"""Shared inputs for the validation suite, and one probe (the process pools a test starts).
 
-Only inputs live here: every expected number in the tests comes from model.md / sizing.md,
-from quadrature, from the discrete cutter sum, from mpmath or from finite differences.
+No expected number lives here: every expected number in the tests comes from model.md /
+sizing.md, from quadrature, from the discrete cutter sum, from mpmath or from finite differences.
 """
 from __future__ import annotations
 
@@ -58,3 +58,19 @@ def pytest_collection_modifyitems(config, items):
 @pytest.fixture
 def rng():
     return np.random.default_rng(20171016)
+
+
+@pytest.fixture
+def pools_started(monkeypatch):
+    """The process pools started while the test runs (each ProcessPoolExecutor built), in order."""
+    import concurrent.futures
+
+    started = []
+
+    class Counted(concurrent.futures.ProcessPoolExecutor):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            started.append(self)
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", Counted)
+    return started

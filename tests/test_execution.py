@@ -64,25 +64,15 @@ def test_interrupt_terminates_the_pool():
     assert multiprocessing.active_children() == []
 
 
-def test_a_runner_keeps_one_pool_for_its_runs_and_shuts_it_down(monkeypatch):
+def test_a_runner_keeps_one_pool_for_its_runs_and_shuts_it_down(pools_started):
     """Two runs of one CaseRunner (a front's sweep and a round of its refinement): one pool, its
     workers' state built once each over both runs; none of them left after the block."""
-    import concurrent.futures
-
-    pools = []
-
-    class Counted(concurrent.futures.ProcessPoolExecutor):
-        def __init__(self, *args, **kwargs):
-            super().__init__(*args, **kwargs)
-            pools.append(self)
-
-    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", Counted)
     with CaseRunner(2, workers=2) as runner:
         first = runner.run(cases.power, [1, 2, 3, 4], chunksize=1)
         second = runner.run(cases.power, [5, 6, 7, 8], chunksize=1)
-        workers = list(pools[0]._processes.values())
+        workers = list(pools_started[0]._processes.values())
     assert values(first) + values(second) == [2**c for c in range(1, 9)]
-    assert len(pools) == 1
+    assert len(pools_started) == 1
     ok = [o.value for o in first + second]
     pids = {v["pid"] for v in ok}
     assert len(pids) <= 2 and sum(v["fresh"] for v in ok) == len(pids)  # state built once per worker

@@ -220,26 +220,16 @@ def test_equal_points_are_one_point(production_front):
 
 # ------------------------------------------------------------------------- every core, the same front
 
-def test_a_front_on_two_worker_processes_is_the_serial_front(monkeypatch):
+def test_a_front_on_two_worker_processes_is_the_serial_front(pools_started):
     """The sweep's segments on a 2-process pool: the segments and their starts do not depend on
     the workers, so every point equals the serial run's, to the last digit. One pool serves the
     sweep and every round of refinement (a pool each cost 1.1 to 1.7 s to start)."""
-    import concurrent.futures
-
-    started = []
-
-    class Counted(concurrent.futures.ProcessPoolExecutor):
-        def __init__(self, *args, **kwargs):
-            started.append(1)
-            super().__init__(*args, **kwargs)
-
-    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", Counted)
     study = reference_front(("mass", "-vdot"))
     serial = compute_front(study, ("mass", "-vdot"), 12, progress=False)
     pooled = compute_front(study, ("mass", "-vdot"), 12, progress=False, workers=2)
     assert [r.to_dict()["design"] for r in pooled.results] == [r.to_dict()["design"] for r in serial.results]
     assert pooled.kinds == serial.kinds and pooled.eps == serial.eps
-    assert pooled.kinds.count("refine") >= 2 and started == [1]
+    assert pooled.kinds.count("refine") >= 2 and len(pools_started) == 1
 
 
 def test_each_chain_starts_from_the_nearest_point_solved_before_it_not_from_an_anchor(monkeypatch):

@@ -41,7 +41,7 @@ from typing import Any
 from .errors import InputError
 
 _SHARED: dict[str, Any] = {}  # what the pool initializer received, in each worker process
-_LIVE_POOLS = 0  # this process's CaseRunner pools not yet shut down or ended
+_LIVE_POOLS: set = set()  # this process's CaseRunner pools not yet shut down or ended
 _POOLS_LOCK = threading.Lock()
 
 
@@ -122,7 +122,7 @@ class CaseRunner:
         try:
             if self.scheduler is not None:
                 self._run_dask(fn, cases, chunks, done)
-            elif self.workers == 1 or len(cases) <= 1:
+            elif self.in_process(len(cases)):
                 _run_serial(fn, cases, self.shared, done)
             else:
                 self._run_pool(fn, cases, chunks, done)
@@ -130,6 +130,10 @@ class CaseRunner:
             self._end(interrupted=isinstance(err, KeyboardInterrupt))
             raise
         return outcomes  # type: ignore[return-value]
+
+    def in_process(self, n_cases: int) -> bool:
+        """A run of `n_cases` goes serially in this process: one worker, or one case, no Dask."""
+        return self.scheduler is None and not _pools(self.workers, n_cases)
 
     def close(self) -> None:
         """Shut the pool down (its workers finish nothing more: every run has returned)."""
@@ -151,25 +155,22 @@ class CaseRunner:
 
     def _let_go(self) -> bool:
         """Forget the pool; True where it was this process's last live one."""
-        global _LIVE_POOLS
-        self._pool = None
         with _POOLS_LOCK:
-            _LIVE_POOLS -= 1
-            return _LIVE_POOLS == 0
+            _LIVE_POOLS.discard(self._pool)
+            self._pool = None
+            return not _LIVE_POOLS
 
     def _run_pool(self, fn, cases, chunks, done) -> None:
         from concurrent.futures import ProcessPoolExecutor, as_completed
         from concurrent.futures.process import BrokenProcessPool
 
-        global _LIVE_POOLS
         if self._pool is not None and getattr(self._pool, "_broken", False):
-            _terminate(self._pool)  # a worker died in the run before: a new pool
-            self._let_go()
+            self._end()  # a worker died in the run before: a new pool
         if self._pool is None:
             self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=_context(fn.__module__),
                                              initializer=_initialise, initargs=(self.shared,))
             with _POOLS_LOCK:
-                _LIVE_POOLS += 1
+                _LIVE_POOLS.add(self._pool)
         pending = {self._pool.submit(_pool_chunk, fn, [(i, cases[i]) for i in chunk]): chunk for chunk in chunks}
         # as_completed waits on all the futures once (wait(FIRST_COMPLETED) in a loop sets a
         # waiter on every pending future each time round: quadratic in the cases, 12.7 ms of
@@ -272,8 +273,13 @@ def start_server(fn: Callable, workers: int | None = None, scheduler: Any = None
     """Start the server that forks a local pool's workers for runs of `fn` now, where they would
     use one (several workers, no Dask): its import of the model's modules (about 1 s) then goes
     on beside this process's own work until its first pool (a front's anchors and skeleton)."""
-    if scheduler is None and (workers or default_workers()) > 1:
+    if scheduler is None and _pools(workers or default_workers()):
         _context(fn.__module__)
+
+
+def _pools(workers: int, n_cases: int = 2) -> bool:
+    """A local run of `n_cases` on `workers` goes to a pool (more than one of each)."""
+    return workers > 1 and n_cases > 1
 
 
 def _context(preload: str):

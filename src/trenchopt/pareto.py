@@ -259,8 +259,10 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     ties = tuple(o for o in study.objective if o not in objectives)
     problem = built(study, objectives + ties)
     record = _Checkpoint(checkpoint, study, objectives, points, resume, restart, refine=(refine, resolution))
-    if not record.finished and (points > SEGMENT or refine > 1):  # chains or rounds that a pool may take
-        start_server(_chain_case, workers, scheduler)  # a pool's server, importing beside the anchors' solves
+    # chains of the sweep, or rounds of refinement, that a pool may take: its server started now,
+    # importing the model beside the anchors' solves
+    if not record.finished and ((order is None and points > SEGMENT) or (refine > 1 and len(objectives) == 2)):
+        start_server(_chain_case, workers, scheduler)
     results: dict[int, SizingResult] = {}
     solutions: dict[int, NLPSolution] = {}  # point -> its final NLP solution (of this run or the checkpoint)
     n_anchor = len(objectives)
@@ -347,8 +349,7 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
             if point is not None:
                 record.put(i, "sweep", e, *point)
                 done[i] = point
-    runner = CaseRunner(shared, workers=workers, scheduler=scheduler)  # one pool for the sweep and every round
-    with runner:
+    with CaseRunner(shared, workers=workers, scheduler=scheduler) as runner:  # one pool for the sweep and every round
         _run_chains(shared, [[(i, kinds[i], epss[i], done.get(i)) for i in chain] for chain in chains], seed,
                     neighbour_of, "live" if order is not None else "skeleton", record, results, solutions, bar, runner,
                     on_point)
@@ -453,8 +454,7 @@ def _run_chains(shared, chains, seed, neighbour_of, seeds: str, record, results,
         if not solve:
             _walk_chain(shared, points, first, finished)
     cases = [case for case, solve in zip(cases, pending) if solve]
-    serial = runner.scheduler is None and (runner.workers == 1 or len(cases) <= 1)
-    if serial:  # in this process, each point recorded as it is solved
+    if runner.in_process(len(cases)):  # each point recorded as it is solved
         for points, first in cases:
             _walk_chain(shared, points, first, finished)
         return
