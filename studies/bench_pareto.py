@@ -48,6 +48,7 @@ from __future__ import annotations
 import argparse
 import functools
 import math
+import os
 import sys
 import time
 import warnings
@@ -58,7 +59,7 @@ import numpy as np
 from trenchopt.execution import default_workers
 from trenchopt.indicators import Normalisation, hypervolume, non_dominated
 from trenchopt.pareto import compute_front, objective_value
-from trenchopt.sizing.problem import SizingProblem
+from trenchopt.sizing.problem import SizingProblem, built
 from trenchopt.sizing.solve import optimize, solve_lexicographic
 from trenchopt.study import Study
 
@@ -440,6 +441,9 @@ def main(argv=None) -> int:
           f"{fmt_s(t_eval.median)} (so {fmt_s(t_eval.median * n_evals / len(Xpop))} of model time in the run)")
     print(f"numpy problem at trenchopt's points: objectives agree to {d_obj:.1e} (normalised), "
           f"largest scaled row {g_max:+.1e}")
+    print(f"the NLP's functions compiled (sizing/compiled.py): "
+          f"{'yes' if built(study, OBJECTIVES + tuple(o for o in study.objective if o not in OBJECTIVES)).compiled else 'no, the interpreter'}"
+          f"{' (TRENCHOPT_COMPILE=0)' if os.environ.get('TRENCHOPT_COMPILE') == '0' else ''}")
     for label, fr in (("exact", front), ("m, n fixed", cont)):
         st = [r.solver for r in fr.results]
         print(f"trenchopt {label}: {len(fr.results)} points, {sum(x.get('solves', 0) for x in st)} Ipopt solves, "

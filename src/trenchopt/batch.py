@@ -67,7 +67,7 @@ def scenario_problem(study: Study, scenario_study_: Study) -> SizingProblem:
     `scenario_study_`, one of its scenarios: the same CasADi functions and solvers, the
     scenario's parameter vector as its default (``p0``) and the scenario's study (hash, name).
     Scaling is the base study's, so the result does not depend on which scenario came first."""
-    problem = built(study)
+    problem = built(study, compiled=True)
     try:
         return problem.with_study(scenario_study_)
     except ValueError:

@@ -62,15 +62,19 @@ class ActiveSetNewton:
         parts = [f, g, ca.vec(ca.densify(ca.jacobian(g, z)).T), ca.densify(ca.gradient(f, z)),
                  ca.vec(ca.densify(hessian))]
         inputs = ca.vertcat(z, p, lam)
-        self._parts = ca.Function("kkt_parts", [inputs], parts)
         self.n, self.m, self._n_p = n, m, p.shape[0]
         self._in = np.zeros(inputs.shape[0])
         self._out = (np.zeros(1), np.zeros(m), np.zeros((m, n)), np.zeros(n), np.zeros((n, n)))
-        self._buffer, self._call = self._parts.buffer()
+        self.use(ca.Function("kkt_parts", [inputs], parts))
+        self.eval_time = 0.0  # seconds spent evaluating the NLP's functions, in all solves
+
+    def use(self, parts: ca.Function) -> None:
+        """Evaluate the KKT parts by `parts` from now on (the same function compiled: compiled.py)."""
+        self.parts = parts
+        self._buffer, self._call = parts.buffer()
         self._buffer.set_arg(0, memoryview(self._in))
         for i, array in enumerate(self._out):
             self._buffer.set_res(i, memoryview(array.reshape(-1)))
-        self.eval_time = 0.0  # seconds spent evaluating the NLP's functions, in all solves
         self._last = None  # the last evaluation's (f, g, J, grad, H), for the inputs in self._in
 
     def evaluate(self, z, p, lam):

@@ -43,6 +43,7 @@ from ..quantities import OUTPUTS
 from ..study import Study
 from ..interrupts import call_solver
 from ..interrupts import check as check_interrupted
+from . import compiled
 from .buffered import BufferedFunction
 from .kkt import ActiveSetNewton, meets_first_order
 
@@ -58,6 +59,7 @@ FEASIBLE_SLACK = 1e-7  # total scaled slack of an elastic solution below this: n
 NEWTON_STATUS = "Newton_KKT_Verified"  # a warm re-solve that Newton's method found and verified
 STATIONARY_STATUS = "Start_First_Order_Verified"  # a solve whose start already meets its first-order conditions
 ROW_TOL = 1e-9  # a start within this (scaled, relative) of every row's limit meets it (SizingProblem.stationary)
+NLP_LIBRARY, ELASTIC_LIBRARY = "trenchopt_nlp", "trenchopt_elastic"  # the compiled libraries' names
 ALTERNATIVE_R = (0.1, 0.4, 0.8)  # other starts: R at these fractions of its range, in log scale
 
 
@@ -161,8 +163,8 @@ class SizingProblem:
         self._ns_names += defined_names(study, self.objectives)  # the study's own expressions (expressions.py)
         if "T_act" not in self._ns_names:
             self._ns_names += ("T_act",)
-        self._outputs = [_reading("outputs", [z, p], [ca.vertcat(*(n[k] for k in self._ns_names))])
-                         for n in self._namespaces]
+        self._outputs = [_reading(f"outputs_{ci}", [z, p], [ca.vertcat(*(n[k] for k in self._ns_names))])
+                         for ci, n in enumerate(self._namespaces)]
 
         # start: the variables' starts, the exit angle that fits their R and d
         self._geometry = _reading("geometry", [z, p], [ca.vertcat(*(ca.vertcat(n["R"], n["d"])
@@ -207,6 +209,8 @@ class SizingProblem:
         self._lagrangian_grad_p = _reading("dL_dp", [z, ca.vertcat(p, w), lam], [ca.gradient(f + ca.dot(lam, g), p)])
         self._row_parameter_jacobian = _reading("dg_dp", [z, p], [ca.jacobian(g[:nr], p)])
         self._solvers: dict[tuple, BufferedFunction] = {}
+        self._libraries: dict[str, str] | None = None  # the compiled functions' libraries (compile)
+        self._compile_tried = False
         self._solver(False, False)
         self._newton: ActiveSetNewton | None = None
         self.newton = newton  # warm re-solves try Newton on the active set first
@@ -314,8 +318,44 @@ class SizingProblem:
         if key not in self._solvers:
             nlp = self._elastic_nlp if elastic else self._nlp
             options = {**IPOPT, **(WARM if warm else {}), **({"ipopt.max_iter": max_iter} if max_iter else {})}
+            if self._libraries is not None:  # the NLP's functions compiled: no expression left to expand
+                nlp = self._libraries[ELASTIC_LIBRARY if elastic else NLP_LIBRARY]
+                options.pop("expand")
             self._solvers[key] = BufferedFunction(ca.nlpsol("sizing", "ipopt", nlp, options))
         return self._solvers[key]
+
+    def compile(self) -> bool:
+        """Evaluate the NLP's functions as machine code from now on, where a C compiler is found
+        (compiled.py): Ipopt's callbacks, Newton's evaluations and the readings of a result. The
+        results are the same to the bit; what changes is their cost (a front's or a batch's many
+        solves; compiling takes about a second once per structure, then the cache serves it).
+        True where the functions are compiled."""
+        if not self._compile_tried:
+            units = {NLP_LIBRARY: [*_oracle(self._solver(False, False)), self._kkt().parts,
+                                   *(r.function for r in (*self._outputs, self._geometry, self._row_values,
+                                                          self._lagrangian_grad_p, self._row_parameter_jacobian))],
+                     ELASTIC_LIBRARY: _oracle(self._solver(False, True))}
+            libraries = compiled.libraries(units)  # an interrupt in it: tried again next time
+            self._compile_tried = True
+            if libraries is None:
+                return False  # the interpreter, as before
+            library = libraries[NLP_LIBRARY]
+
+            def loaded(reading: BufferedFunction) -> BufferedFunction:
+                return BufferedFunction(ca.external(reading.function.name(), library))
+
+            self._outputs = [loaded(r) for r in self._outputs]
+            self._geometry, self._row_values = loaded(self._geometry), loaded(self._row_values)
+            self._lagrangian_grad_p = loaded(self._lagrangian_grad_p)
+            self._row_parameter_jacobian = loaded(self._row_parameter_jacobian)
+            self._kkt().use(ca.external("kkt_parts", library))
+            self._libraries = libraries
+            self._solvers.clear()  # built again, on the libraries, as they are asked for
+        return self.compiled
+
+    @property
+    def compiled(self) -> bool:
+        return self._libraries is not None
 
     @property
     def n_rows(self) -> int:
@@ -539,6 +579,13 @@ class SizingProblem:
         return np.maximum(sol.z[self.n_vars:], 0.0) * self.row_scale
 
 
+def _oracle(solver: BufferedFunction) -> list:
+    """The functions an Ipopt solver calls (its NLP and each derivative it built), under the
+    names by which a solver built on a library looks them up."""
+    function = solver.function
+    return [function.oracle(), *(function.get_function(name) for name in function.get_function())]
+
+
 def _reading(name: str, inputs, outputs) -> BufferedFunction:
     """A function of the model on numpy arrays (dense results, through the buffer interface)."""
     return BufferedFunction(ca.Function(name, inputs, [ca.densify(o) for o in outputs]))
@@ -558,7 +605,7 @@ _BUILT = threading.local()  # per thread: the NLPs of the last studies sized (se
 KEEP_BUILT = 8
 
 
-def built(study: Study, objectives: Sequence[str] | None = None) -> SizingProblem:
+def built(study: Study, objectives: Sequence[str] | None = None, compiled: bool = False) -> SizingProblem:
     """The NLP of `study` over `objectives` (default: the study's), built once per thread and
     kept for KEEP_BUILT studies (the oldest built goes first): a notebook that sizes a study
     again, a front's points, a batch's cases. Keyed by the study's whole content (its
@@ -566,7 +613,8 @@ def built(study: Study, objectives: Sequence[str] | None = None) -> SizingProble
     differs in any value gets an NLP of its own; built on a copy of the study, so that editing
     the study's mappings in place afterwards changes no NLP kept here: a result never depends
     on what was sized before it. Per thread, because an NLP's solves share their memory (a
-    Dask worker with several threads runs several cases of one study at once)."""
+    Dask worker with several threads runs several cases of one study at once). `compiled`: its
+    functions compiled (SizingProblem.compile), for the many solves of a front or a batch."""
     objectives = tuple(dict.fromkeys(objectives or study.objective))
     key = (study.name, json.dumps(study.to_dict(), sort_keys=True, default=str), objectives)
     kept = _kept()
@@ -575,6 +623,8 @@ def built(study: Study, objectives: Sequence[str] | None = None) -> SizingProble
         while len(kept) >= KEEP_BUILT:
             kept.pop(next(iter(kept)))
         problem = kept[key] = SizingProblem(copy.deepcopy(study), objectives)
+    if compiled:
+        problem.compile()
     return problem
 
 

@@ -1,0 +1,120 @@
+"""The NLP's functions compiled to machine code (sizing/compiled.py) against CasADi's interpreter:
+the same numbers to the bit, a cache that compiles a structure once, and the interpreter
+wherever compiling is not possible."""
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+import pytest
+
+from trenchopt.pareto import compute_front
+from trenchopt.sizing import compiled
+from trenchopt.sizing.problem import SizingProblem, clear_built
+
+from sizing_studies import reference, reference_front
+
+needs_compiler = pytest.mark.skipif(not compiled.enabled(), reason="no C compiler (or TRENCHOPT_COMPILE=0)")
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("TRENCHOPT_CACHE", str(tmp_path))
+    return tmp_path / "compiled"
+
+
+def _libraries(cache):
+    return sorted(p.name for p in cache.glob("*.so"))
+
+
+@needs_compiler
+def test_every_function_equals_the_interpreters_to_the_bit(cache):
+    """Newton's evaluation (f, g, J, grad, Hessian) and each reading of a result, at 200 random
+    points around the start with random multipliers; and Ipopt's solves, cold, warm and elastic:
+    the same bits compiled and interpreted."""
+    study = reference()
+    plain, fast = SizingProblem(study), SizingProblem(study)
+    assert fast.compile() and fast.compiled and not plain.compiled
+    rng = np.random.default_rng(3)
+    p = np.concatenate([plain.p0, plain._weights({"mass": 1.0})])
+    for _ in range(200):
+        z = plain.z0 * (1 + 0.2 * rng.standard_normal(plain.n_vars))
+        lam = rng.standard_normal(plain._kkt().m)
+        for a, b in zip(plain._kkt().evaluate(z, p, lam), fast._kkt().evaluate(z, p, lam)):
+            assert np.array_equal(a, b, equal_nan=True)
+        for reading in ("_geometry", "_row_values", "_row_parameter_jacobian"):
+            for a, b in zip(getattr(plain, reading).values(z, plain.p0), getattr(fast, reading).values(z, plain.p0)):
+                assert np.array_equal(a, b, equal_nan=True), reading
+        for a, b in zip(plain._lagrangian_grad_p.values(z, p, lam), fast._lagrangian_grad_p.values(z, p, lam)):
+            assert np.array_equal(a, b, equal_nan=True)
+        assert plain.design(z) == fast.design(z)
+    cold = [pb.solve({"mass": 1.0}) for pb in (plain, fast)]
+    warm = [pb.solve({"mass": 1.0}, start=c, eps={"-vdot": -0.021}) for pb, c in zip((plain, fast), cold)]
+    elastic = [pb.solve({"mass": 1.0}, elastic=True, eps={"-vdot": -0.03}) for pb in (plain, fast)]
+    for a, b in (cold, warm, elastic):
+        assert a.success and b.success and a.iterations == b.iterations and a.method == b.method
+        assert np.array_equal(a.z, b.z) and np.array_equal(a.lam_g, b.lam_g) and a.f == b.f
+
+
+@needs_compiler
+def test_a_front_compiled_is_the_interpreted_front(cache, monkeypatch):
+    """The production front of the reference study, 12 points with exact integers: every
+    point's design, objective values, multipliers and solver account (solves, iterations,
+    statuses) the same, compiled or not."""
+    study = reference_front(("mass", "-vdot"))
+
+    def front():
+        clear_built()
+        return compute_front(study, ("mass", "-vdot"), 12, progress=False, refine=0)
+
+    fast = front()
+    monkeypatch.setenv("TRENCHOPT_COMPILE", "0")
+    plain = front()
+    assert len(_libraries(cache)) == 2
+    assert len(fast.results) == len(plain.results) == 14
+    for a, b in zip(fast.results, plain.results):
+        assert a.success and b.success
+        assert a.design == b.design and a.objective_values == b.objective_values
+        assert [c.multiplier for c in a.constraints] == [c.multiplier for c in b.constraints]
+        assert {k: a.solver[k] for k in ("solves", "iterations", "nodes", "statuses")} == \
+            {k: b.solver[k] for k in ("solves", "iterations", "nodes", "statuses")}
+
+
+@needs_compiler
+def test_a_structure_is_compiled_once(cache):
+    """The first problem of a structure compiles its two libraries (the NLP with the model's
+    functions, the elastic NLP); another problem of it, and a study with other parameter values
+    (the same structure), load them; a stale temporary file (a killed compile's) is removed."""
+    study = reference()
+    assert SizingProblem(study).compile()
+    first = _libraries(cache)
+    assert len(first) == 2
+    stale = cache / ".trenchopt_nlp-x.so.1.2.tmp"
+    stale.write_bytes(b"")
+    os.utime(stale, (time.time() - 2 * compiled.STALE,) * 2)
+    t0 = time.perf_counter()
+    assert SizingProblem(study.with_limits(vdot_required=0.015)).compile()
+    assert time.perf_counter() - t0 < 1.0  # loaded, not compiled (about 1.3 s)
+    assert _libraries(cache) == first and not stale.exists()
+
+
+def test_without_a_compiler_the_interpreter_is_used(cache, monkeypatch, tmp_path):
+    """No compiler on the path, a compiler that fails to compile, or TRENCHOPT_COMPILE=0:
+    nothing compiled, nothing left in the cache, and the solve is the same."""
+    study = reference()
+    expected = SizingProblem(study).solve({"mass": 1.0})
+    failing = tmp_path / "cc"
+    failing.write_text('#!/bin/sh\n[ "$1" = --version ] && echo "a compiler 1.0" && exit 0\nexit 1\n')
+    failing.chmod(0o755)
+    for env in ({"CC": "/nonexistent/cc"}, {"CC": str(failing)}, {"TRENCHOPT_COMPILE": "0"}):
+        with monkeypatch.context() as m:
+            for k, v in env.items():
+                m.setenv(k, v)
+            compiled._compiler.cache_clear()
+            problem = SizingProblem(study)
+            assert not problem.compile() and not problem.compiled
+            sol = problem.solve({"mass": 1.0})
+            assert np.array_equal(sol.z, expected.z) and sol.f == expected.f
+    compiled._compiler.cache_clear()
+    assert _libraries(cache) == [] and not any(cache.glob(".*.tmp"))
