@@ -124,34 +124,45 @@ def main(argv=None) -> int:
     i_CT = problem.param_names.index("C_T")
     params = [problem.p0.copy(), problem.p0.copy()]
     params[1][i_CT] *= 1.0 + DC_T
-    state = base
-    for k in range(4):  # untimed: creates the warm-start solver, settles the alternation
-        state = problem.solve(MASS, fixed=fixed, params=params[(k + 1) % 2], start=state)
-    warm = Timing("1 warm continuous solve (hot start, C_T +-1e-3)")
-    warm_ipopt, warm_iters, warm_fail, warm_model, warm_methods = [], [], 0, [], []
-    for k in range(n_warm):
-        par = params[k % 2]
-        t = clock()
-        sol = problem.solve(MASS, fixed=fixed, params=par, start=state)
-        warm.add(*since(t))
-        warm_ipopt.append(sol.wall_time)
-        warm_model.append(sol.callback_time)
-        warm_methods.append(sol.method)
-        warm_iters.append(sol.iterations)
-        warm_fail += not sol.success
-        state = sol if sol.success else state
-    # issue 11, row 1: the re-solve's own time against the time its NLP functions take in it
-    # (Ipopt's t_wall_nlp_* counters; Newton's evaluations of f, g, J and H), solve by solve
-    overhead = np.array(warm_ipopt) / np.maximum(np.array(warm_model), 1e-12)
-    warm.note = (f"solve call {fmt(float(np.median(warm_ipopt)))}, of which the model "
-                 f"{fmt(float(np.median(warm_model)))}; methods "
-                 f"{', '.join(f'{k} {warm_methods.count(k)}' for k in dict.fromkeys(warm_methods))}; "
-                 f"iterations median {median_int(warm_iters)}")
+
+    def warm_solves(problem: SizingProblem, label: str) -> tuple[Timing, np.ndarray]:
+        """n_warm re-solves alternating C_T, each from the one before: the timing, and each
+        re-solve's own time against the time its NLP functions take in it (Ipopt's t_wall_nlp_*
+        counters; Newton's evaluations of f, g, J and H)."""
+        state = problem.solve(MASS, fixed=fixed)
+        for k in range(4):  # untimed: creates the warm-start solver, settles the alternation
+            state = problem.solve(MASS, fixed=fixed, params=params[(k + 1) % 2], start=state)
+        warm = Timing(label)
+        warm_ipopt, warm_iters, warm_fail, warm_model, warm_methods = [], [], 0, [], []
+        for k in range(n_warm):
+            t = clock()
+            sol = problem.solve(MASS, fixed=fixed, params=params[k % 2], start=state)
+            warm.add(*since(t))
+            warm_ipopt.append(sol.wall_time)
+            warm_model.append(sol.callback_time)
+            warm_methods.append(sol.method)
+            warm_iters.append(sol.iterations)
+            warm_fail += not sol.success
+            state = sol if sol.success else state
+        warm.note = (f"solve call {fmt(float(np.median(warm_ipopt)))}, of which the model "
+                     f"{fmt(float(np.median(warm_model)))}; methods "
+                     f"{', '.join(f'{k} {warm_methods.count(k)}' for k in dict.fromkeys(warm_methods))}; "
+                     f"iterations median {median_int(warm_iters)}")
+        if warm_fail:
+            problems.append(f"{label}: {warm_fail} of {n_warm} failed")
+        return warm, np.array(warm_ipopt) / np.maximum(np.array(warm_model), 1e-12)
+
+    # issue 11, row 1: the re-solve against its NLP callbacks, the model interpreted (optimize's NLP)
+    warm, overhead = warm_solves(problem, "1 warm continuous solve (hot start, C_T +-1e-3)")
     targets.append((f"warm re-solve / its NLP callbacks' time <= {TARGET_WARM:g}x",
                     float(np.median(overhead)), float(np.median(overhead)) <= TARGET_WARM))
-    if warm_fail:
-        problems.append(f"warm solves: {warm_fail} of {n_warm} failed")
     cases.append(warm)
+    # informative: the same with the model compiled (a front's and a batch's NLP: sizing/compiled.py)
+    fast = SizingProblem(study)
+    if fast.compile():
+        warm_fast, overhead_fast = warm_solves(fast, "  the same, the model compiled")
+        warm_fast.note += f"; against its (compiled) callbacks {float(np.median(overhead_fast)):.1f}x"
+        cases.append(warm_fast)
 
     # informative: the same re-solve started from the previous primal point only (no multipliers,
     # Ipopt's cold options), and a plain cold solve on the built problem

@@ -4,7 +4,10 @@ wherever compiling is not possible."""
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -118,3 +121,36 @@ def test_without_a_compiler_the_interpreter_is_used(cache, monkeypatch, tmp_path
             assert np.array_equal(sol.z, expected.z) and sol.f == expected.f
     compiled._compiler.cache_clear()
     assert _libraries(cache) == [] and not any(cache.glob(".*.tmp"))
+
+
+DAMAGED = """
+import sys
+from trenchopt.sizing.problem import SizingProblem
+sys.path.insert(0, sys.argv[1])
+from sizing_studies import reference
+study = reference()
+damaged = SizingProblem(study)
+assert not damaged.compile() and not damaged.compiled
+assert damaged.solve({"mass": 1.0}).f == SizingProblem(study).solve({"mass": 1.0}).f
+again = SizingProblem(study)
+assert again.compile() and again.solve({"mass": 1.0}).success
+print("ok")
+"""
+
+
+@needs_compiler
+def test_a_damaged_library_is_not_used_and_is_compiled_again(cache):
+    """A library in the cache that does not load (a damaged file under its name, seen by a
+    process that has not loaded it): the problem keeps the interpreter, with the same solve,
+    and the next problem compiles it afresh. (A library is replaced, never written in place:
+    a process that has it loaded keeps its own copy.)"""
+    assert SizingProblem(reference()).compile()
+    for library in sorted(cache.glob("*.so")):  # each of the two alone
+        intact = library.read_bytes()
+        damaged = library.with_name("damaged")
+        damaged.write_bytes(b"not a library")
+        os.replace(damaged, library)
+        run = subprocess.run([sys.executable, "-c", DAMAGED, str(Path(__file__).parent)], capture_output=True,
+                             text=True, timeout=120)
+        assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr
+        assert library.read_bytes() == intact  # compiled again: the same source, the same library

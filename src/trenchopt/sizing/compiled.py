@@ -24,6 +24,7 @@ import contextlib
 import functools
 import hashlib
 import os
+import platform
 import shutil
 import signal
 import subprocess
@@ -81,6 +82,13 @@ def libraries(units: Mapping[str, Sequence[ca.Function]]) -> dict[str, str] | No
     return {name: str(path) for name, path in paths.items()} if compiled else None
 
 
+def forget(paths: Mapping[str, str]) -> None:
+    """Remove libraries from the cache (one that would not load): the next compile writes them again."""
+    for path in paths.values():
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+
+
 class _Compile:
     """One library compiled under a temporary name, renamed into place when complete."""
 
@@ -114,11 +122,12 @@ class _Compile:
 def _key(functions: Sequence[ca.Function], version: bytes) -> str:
     """The library's key: its functions whole (CasADi's serialization of their expression graphs,
     which writing the source would take five times as long), CasADi's version (which writes the
-    source), the compiler's and the flags."""
+    source), the machine's architecture (a cache in a home shared by other machines), the
+    compiler's version and the flags."""
     serializer = ca.StringSerializer()
     for function in functions:
         serializer.pack(function)
-    text = "\n".join((serializer.encode(), ca.__version__, " ".join(FLAGS))).encode() + version
+    text = "\n".join((serializer.encode(), ca.__version__, platform.machine(), " ".join(FLAGS))).encode() + version
     return hashlib.sha256(text).hexdigest()[:24]
 
 

@@ -318,9 +318,9 @@ class SizingProblem:
         if key not in self._solvers:
             nlp = self._elastic_nlp if elastic else self._nlp
             options = {**IPOPT, **(WARM if warm else {}), **({"ipopt.max_iter": max_iter} if max_iter else {})}
-            if self._libraries is not None:  # the NLP's functions compiled: no expression left to expand
+            if self._libraries is not None:  # the NLP's functions compiled
                 nlp = self._libraries[ELASTIC_LIBRARY if elastic else NLP_LIBRARY]
-                options.pop("expand")
+                options = _library_options(options)
             self._solvers[key] = BufferedFunction(ca.nlpsol("sizing", "ipopt", nlp, options))
         return self._solvers[key]
 
@@ -340,17 +340,25 @@ class SizingProblem:
             if libraries is None:
                 return False  # the interpreter, as before
             library = libraries[NLP_LIBRARY]
-
-            def loaded(reading: BufferedFunction) -> BufferedFunction:
-                return BufferedFunction(ca.external(reading.function.name(), library))
-
-            self._outputs = [loaded(r) for r in self._outputs]
-            self._geometry, self._row_values = loaded(self._geometry), loaded(self._row_values)
-            self._lagrangian_grad_p = loaded(self._lagrangian_grad_p)
-            self._row_parameter_jacobian = loaded(self._row_parameter_jacobian)
-            self._kkt().use(ca.external("kkt_parts", library))
+            names = ("_geometry", "_row_values", "_lagrangian_grad_p", "_row_parameter_jacobian")
+            try:  # everything loaded before anything is replaced: a library that does not load is not used
+                loads = {name: BufferedFunction(ca.external(getattr(self, name).function.name(), library))
+                         for name in names}
+                outputs = [BufferedFunction(ca.external(r.function.name(), library)) for r in self._outputs]
+                parts = ca.external("kkt_parts", library)
+                solvers = {(False, elastic, None): BufferedFunction(ca.nlpsol(
+                    "sizing", "ipopt", libraries[ELASTIC_LIBRARY if elastic else NLP_LIBRARY],
+                    _library_options(IPOPT))) for elastic in (False, True)}
+            except RuntimeError:  # not a library that loads (a damaged file): the next compile writes it again
+                compiled.forget(libraries)
+                return False
+            for name, reading in loads.items():
+                setattr(self, name, reading)
+            self._outputs = outputs
+            self._kkt().use(parts)
             self._libraries = libraries
-            self._solvers.clear()  # built again, on the libraries, as they are asked for
+            self._solvers.clear()  # the others built again, on the libraries, as they are asked for
+            self._solvers.update(solvers)
         return self.compiled
 
     @property
@@ -577,6 +585,11 @@ class SizingProblem:
         if not sol.elastic:
             return np.zeros(self.n_rows)
         return np.maximum(sol.z[self.n_vars:], 0.0) * self.row_scale
+
+
+def _library_options(options: dict) -> dict:
+    """Ipopt's options for an NLP whose functions are a compiled library: no expression left to expand."""
+    return {k: v for k, v in options.items() if k != "expand"}
 
 
 def _oracle(solver: BufferedFunction) -> list:
