@@ -3,6 +3,7 @@ the same numbers to the bit, a cache that compiles a structure once, and the int
 wherever compiling is not possible."""
 from __future__ import annotations
 
+import hashlib
 import os
 import subprocess
 import sys
@@ -14,7 +15,8 @@ import pytest
 
 from trenchopt.pareto import compute_front
 from trenchopt.sizing import compiled
-from trenchopt.sizing.problem import SizingProblem, clear_built
+from trenchopt.sizing.compiled import Build
+from trenchopt.sizing.problem import SizingProblem, built, clear_built
 
 from sizing_studies import reference, reference_front
 
@@ -61,34 +63,55 @@ def test_every_function_equals_the_interpreters_to_the_bit(cache):
 
 
 @needs_compiler
-def test_a_front_compiled_is_the_interpreted_front(cache, monkeypatch):
-    """The production front of the reference study, 12 points with exact integers: every
-    point's design, objective values, multipliers and solver account (solves, iterations,
-    statuses) the same, compiled or not."""
+def test_a_front_is_the_interpreted_front_wherever_the_libraries_come_in(cache, monkeypatch):
+    """The production front of the reference study, 12 points with exact integers, interpreted;
+    compiled from its start (the cache holding its libraries); and switching to them in the
+    middle of its sweep (their build taken as ready only from the 250th solver or Newton call on, of about 480, as a compile
+    in the background is): every point's design, objective values, multipliers and solver
+    account (solves, iterations, statuses) the same."""
     study = reference_front(("mass", "-vdot"))
+    objectives = ("mass", "-vdot")
+    ties = tuple(o for o in study.objective if o not in objectives)
 
     def front():
         clear_built()
-        return compute_front(study, ("mass", "-vdot"), 12, progress=False, refine=0)
+        f = compute_front(study, objectives, 12, progress=False, refine=0)
+        return f, built(study, objectives + ties).compiled
 
-    fast = front()
-    monkeypatch.setenv("TRENCHOPT_COMPILE", "0")
-    plain = front()
-    assert len(_libraries(cache)) == 2
-    assert len(fast.results) == len(plain.results) == 14
-    for a, b in zip(fast.results, plain.results):
-        assert a.success and b.success
-        assert a.design == b.design and a.objective_values == b.objective_values
-        assert [c.multiplier for c in a.constraints] == [c.multiplier for c in b.constraints]
-        assert {k: a.solver[k] for k in ("solves", "iterations", "nodes", "statuses")} == \
-            {k: b.solver[k] for k in ("solves", "iterations", "nodes", "statuses")}
+    with monkeypatch.context() as m:
+        m.setenv("TRENCHOPT_COMPILE", "0")
+        plain, was_compiled = front()
+    assert not was_compiled and not _libraries(cache)
+    assert SizingProblem(study, objectives + ties).compile()  # the cache now holds them
+    throughout, was_compiled = front()
+    assert was_compiled
+    polls, poll, pending = [0], Build.poll, Build.pending
+
+    def later(self, wait=False):
+        polls[0] += 1
+        return poll(self, wait) if polls[0] > 250 else None
+
+    monkeypatch.setattr(Build, "poll", later)
+    monkeypatch.setattr(Build, "pending", property(lambda self: polls[0] <= 250 or pending.fget(self)))
+    switched, was_compiled = front()
+    assert was_compiled and polls[0] == 251, polls  # taken at the 251st, of about 480
+    assert len(plain.results) == len(throughout.results) == len(switched.results) == 14
+    for a, b, c in zip(plain.results, throughout.results, switched.results):
+        assert a.success and b.success and c.success
+        assert a.design == b.design == c.design and a.objective_values == b.objective_values == c.objective_values
+        assert [r.multiplier for r in a.constraints] == [r.multiplier for r in b.constraints] == \
+            [r.multiplier for r in c.constraints]
+        account = ("solves", "iterations", "nodes", "statuses")
+        assert {k: a.solver[k] for k in account} == {k: b.solver[k] for k in account} == \
+            {k: c.solver[k] for k in account}
 
 
 @needs_compiler
 def test_a_structure_is_compiled_once(cache):
-    """The first problem of a structure compiles its two libraries (the NLP with the model's
-    functions, the elastic NLP); another problem of it, and a study with other parameter values
-    (the same structure), load them; a stale temporary file (a killed compile's) is removed."""
+    """The first problem of a study compiles its two libraries (the NLP with the model's
+    functions, the elastic NLP); another problem of it, and a study with another value of a
+    limit that sets no scale (the production floor: vdot is scaled by its own value at the
+    start), load them; a stale temporary file (a killed compile's) is removed."""
     study = reference()
     assert SizingProblem(study).compile()
     first = _libraries(cache)
@@ -96,9 +119,8 @@ def test_a_structure_is_compiled_once(cache):
     stale = cache / ".trenchopt_nlp-x.so.1.2.tmp"
     stale.write_bytes(b"")
     os.utime(stale, (time.time() - 2 * compiled.STALE,) * 2)
-    t0 = time.perf_counter()
-    assert SizingProblem(study.with_limits(vdot_required=0.015)).compile()
-    assert time.perf_counter() - t0 < 1.0  # loaded, not compiled (about 1.3 s)
+    other = SizingProblem(study.with_limits(vdot_required=0.015))
+    assert other.compile(start=False)  # found in the cache: nothing to compile
     assert _libraries(cache) == first and not stale.exists()
 
 
@@ -129,28 +151,35 @@ from trenchopt.sizing.problem import SizingProblem
 sys.path.insert(0, sys.argv[1])
 from sizing_studies import reference
 study = reference()
-damaged = SizingProblem(study)
-assert not damaged.compile() and not damaged.compiled
-assert damaged.solve({"mass": 1.0}).f == SizingProblem(study).solve({"mass": 1.0}).f
-again = SizingProblem(study)
-assert again.compile() and again.solve({"mass": 1.0}).success
+first = SizingProblem(study)
+if sys.argv[2] == "garbage":  # recorded as compiled, but not a library: not used, removed
+    assert not first.compile() and not first.compiled
+    assert first.solve({"mass": 1.0}).f == SizingProblem(study).solve({"mass": 1.0}).f
+again = SizingProblem(study)  # compiled afresh
+assert again.compile() and again.compiled and again.solve({"mass": 1.0}).success
 print("ok")
 """
 
 
 @needs_compiler
-def test_a_damaged_library_is_not_used_and_is_compiled_again(cache):
-    """A library in the cache that does not load (a damaged file under its name, seen by a
-    process that has not loaded it): the problem keeps the interpreter, with the same solve,
-    and the next problem compiles it afresh. (A library is replaced, never written in place:
-    a process that has it loaded keeps its own copy.)"""
+@pytest.mark.parametrize("damage", ["truncated", "garbage"])
+def test_a_damaged_library_is_compiled_again_not_loaded(cache, damage):
+    """A library in the cache cut short (a crash before the disk had it all: loading it would
+    kill the process with SIGBUS) fails its record of size and hash, and is compiled again; a
+    file that is no library, with a record to match, does not load: the problem keeps the
+    interpreter with the same solve, and the next one compiles it afresh. Each seen by a
+    process that has not loaded it (a library is replaced, never written in place: a process
+    that has it loaded keeps its own copy)."""
     assert SizingProblem(reference()).compile()
     for library in sorted(cache.glob("*.so")):  # each of the two alone
         intact = library.read_bytes()
         damaged = library.with_name("damaged")
-        damaged.write_bytes(b"not a library")
+        damaged.write_bytes(intact[: len(intact) // 3] if damage == "truncated" else b"not a library")
         os.replace(damaged, library)
-        run = subprocess.run([sys.executable, "-c", DAMAGED, str(Path(__file__).parent)], capture_output=True,
-                             text=True, timeout=120)
+        if damage == "garbage":
+            record = library.with_name(library.name + ".record")
+            record.write_text(f"{len(b'not a library')} {hashlib.sha256(b'not a library').hexdigest()}\n")
+        run = subprocess.run([sys.executable, "-c", DAMAGED, str(Path(__file__).parent), damage],
+                             capture_output=True, text=True, timeout=120)
         assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr
         assert library.read_bytes() == intact  # compiled again: the same source, the same library

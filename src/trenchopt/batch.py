@@ -62,12 +62,16 @@ class ScenarioRun:
                 "error": self.error, "traceback": self.traceback}
 
 
+COMPILE_CASES = 300  # a batch this long waits for its NLP's compile (about 1.3 s; 10-15 % of each case's time after)
+
+
 def scenario_problem(study: Study, scenario_study_: Study) -> SizingProblem:
     """The NLP of `study` (built once per process) carrying the parameter values of
     `scenario_study_`, one of its scenarios: the same CasADi functions and solvers, the
     scenario's parameter vector as its default (``p0``) and the scenario's study (hash, name).
     Scaling is the base study's, so the result does not depend on which scenario came first."""
-    problem = built(study, compiled=True)
+    problem = built(study)
+    problem.compile(wait=False, start=False)  # the libraries the batch's process compiled, if ready
     try:
         return problem.with_study(scenario_study_)
     except ValueError:
@@ -107,6 +111,9 @@ def size_scenarios(study: Study, scenarios: Sequence[Scenario] | None = None, *,
         runs[i] = run
         bar.update(1)
 
+    # the NLP's functions compiled (sizing/compiled.py), where the cache lacks them: before the
+    # cases for a batch they pay for, else beside them
+    built(base).compile(wait=len(todo) >= COMPILE_CASES)
     try:
         run_cases(size_scenario, [scenarios[i] for i in todo], shared=(base, method), workers=workers,
                   scheduler=scheduler, chunksize=1, on_outcome=finished)

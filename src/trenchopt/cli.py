@@ -867,11 +867,15 @@ def _end_interrupted() -> None:
     """End an interrupted run at once. What it wrote is flushed and closed already (by main's
     handlers and the runs' own finally blocks), so the process ends without the interpreter's
     teardown, which spends 0.1-0.3 s freeing CasADi's and numba's libraries; multiprocessing's
-    exit work still runs (it ends a pool's helper processes and removes their directory)."""
+    exit work still runs (it ends a pool's helper processes and removes their directory), and so
+    does the end of a compile still running (sizing/compiled.py)."""
     import multiprocessing.util
     import os
 
     multiprocessing.util._exit_function()
+    compiling = sys.modules.get("trenchopt.sizing.compiled")  # a compile in the background: stopped, its files removed
+    if compiling is not None:
+        compiling.end_builds()
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(INTERRUPTED)

@@ -257,7 +257,8 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     # the study's own objectives break ties: they set the continuous variables (T_act, say) that
     # the front's objectives leave free, at each point's integer choice
     ties = tuple(o for o in study.objective if o not in objectives)
-    problem = built(study, objectives + ties, compiled=True)
+    problem = built(study, objectives + ties)
+    problem.compile(wait=False)  # its functions compiled beside the first points, where the cache lacks them
     record = _Checkpoint(checkpoint, study, objectives, points, resume, restart, refine=(refine, resolution))
     # chains of the sweep, or rounds of refinement, that a pool may take: its server started now,
     # importing the model beside the anchors' solves
@@ -431,7 +432,7 @@ def _run_chains(shared, chains, seed, neighbour_of, seeds: str, record, results,
             on_point(i, r)
 
     if seeds != "round":
-        problem = built(shared[0], shared[1] + shared[2], compiled=True)
+        problem = built(shared[0], shared[1] + shared[2])
         walked = chains[0] if seeds == "live" else [points[0] for points in chains]
         for i, kind, eps, stored in walked:
             if stored is not None:
@@ -486,7 +487,8 @@ def _chain_case(shared, case) -> list:
 
 def _walk_chain(shared, points, first, finished) -> None:
     study, objectives, ties, method, others = shared
-    problem = built(study, objectives + ties, compiled=True)
+    problem = built(study, objectives + ties)
+    problem.compile(wait=False, start=False)  # a worker: the libraries its front's process compiled, if ready
     incumbent, start, last_neighbour = first  # the chain's last point's neighbour (the next chain's first)
     for k, (i, kind, eps, stored) in enumerate(points):
         if stored is not None:

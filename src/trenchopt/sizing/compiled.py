@@ -4,39 +4,48 @@ CasADi evaluates an SX function by interpreting its expression graph. On the ref
 evaluation of the model's derivatives for Newton's method takes 17 us so, 1.0 us compiled; the
 callbacks of a cold Ipopt solve 0.43 ms, 0.09 ms compiled (the README, "Benchmarks"). Here CasADi
 writes the C source of a problem's functions, and the system's compiler ($CC, else cc) builds it
-into a shared library once. The library is kept in a cache keyed by the hash of its functions'
-expression graphs, CasADi's version, the compiler's and the flags ($TRENCHOPT_CACHE, else $XDG_CACHE_HOME/trenchopt, else ~/.cache/trenchopt),
-so that a later process, or another study of the same structure, loads it in milliseconds.
+into a shared library, about 1.3 s of a second core. The library is kept in a cache keyed by
+the hash of its functions' expression graphs ($TRENCHOPT_CACHE, else $XDG_CACHE_HOME/trenchopt,
+else ~/.cache/trenchopt): a later process sizing the same study loads it in milliseconds. The
+graphs hold the scales of the study's variables, rows and objectives, which its bounds and
+limits set: a study whose bounds or limits change is a new key, compiled afresh.
 
-The compiled code performs the interpreter's operations in the same order in IEEE double
-precision, with no contraction into fused multiply-adds (-ffp-contract=off). So every result
-is the interpreter's to the bit, which a test holds the reference fronts to. Where no compiler
-is found, compiling fails, the cache cannot be written, or TRENCHOPT_COMPILE=0, the interpreter
-is used and the results are the same.
+A build (``Build``) either finds its libraries in the cache or starts their compiles and goes
+on: the caller keeps solving with the interpreter and takes the libraries when ``poll`` finds
+them ready. The compiled code performs the interpreter's operations in the same order in IEEE
+double precision, with no contraction into fused multiply-adds (-ffp-contract=off), so every
+result is the interpreter's to the bit, whenever the switch comes (a test holds every function
+and a front to it). Where no compiler is found, a compile fails, the cache cannot be written, a
+library does not load, or TRENCHOPT_COMPILE=0, the interpreter is used with the same results.
 
-A library is compiled under a temporary name in the cache's directory and renamed into place
-when complete, so two processes may compile the same one at once, and an interrupted compile
-leaves no library half written.
+A library is compiled under a temporary name in the cache's directory, flushed to disk, and
+renamed into place when complete, beside a record of its size and hash that is checked before
+it is loaded (a library truncated by a crash is compiled again, not loaded); its sources and
+the compiler's own temporary files live in a directory of the cache that is removed after. A
+compile still running when the process ends is stopped; one whose process was killed finishes
+on its own, and what it leaves is removed by a later build (STALE).
 """
 from __future__ import annotations
 
+import atexit
 import contextlib
 import functools
 import hashlib
 import os
 import platform
+import shlex
 import shutil
 import signal
 import subprocess
-import tempfile
 import time
+import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import casadi as ca
 
 FLAGS = ("-O1", "-fPIC", "-shared", "-ffp-contract=off")
-STALE = 3600.0  # seconds: a temporary file this old in the cache is a killed compile's, removed
+STALE = 600.0  # seconds: a temporary file or directory this old in the cache is a killed compile's
 
 
 def enabled() -> bool:
@@ -51,72 +60,153 @@ def cache_directory() -> Path:
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "trenchopt"
 
 
-def libraries(units: Mapping[str, Sequence[ca.Function]]) -> dict[str, str] | None:
-    """Each unit (a library's name -> its functions) as the path of its shared library, those not
-    in the cache compiled side by side; None where compiling is off or fails."""
-    if not enabled():
-        return None
-    compiler, version = _compiler()
-    directory = cache_directory() / "compiled"
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-        _remove_stale(directory)
-        with tempfile.TemporaryDirectory() as sources:
-            paths, jobs = {}, []
-            for name, functions in units.items():
-                paths[name] = directory / f"{name}-{_key(functions, version)}.so"
-                if not paths[name].exists():
+class Build:
+    """The shared libraries of `units` (a library's name -> its functions): found in the cache,
+    or compiled side by side (where `start`), in the background."""
+
+    def __init__(self, units: Mapping[str, Sequence[ca.Function]], start: bool = True):
+        self.paths: dict[str, str] | None = None  # the libraries, once ready
+        self.failed = False
+        self._pid = os.getpid()  # the compiles' parent: a process forked from it leaves them alone
+        self._jobs: list[_Compile] = []
+        self._sources: Path | None = None
+        if not enabled():
+            self.failed = True
+            return
+        try:
+            compiler, version = _compiler()
+            directory = cache_directory() / "compiled"
+            keys = {name: _key(functions, version) for name, functions in units.items()}
+            paths = {name: directory / f"{name}-{key}.so" for name, key in keys.items()}
+            if directory.is_dir():
+                _remove_stale(directory)
+            missing = [name for name, path in paths.items() if not _intact(path)]
+            if missing and start:
+                directory.mkdir(parents=True, exist_ok=True)
+                self._sources = directory / f".sources.{os.getpid()}.{time.monotonic_ns()}"
+                self._sources.mkdir()
+                for name in missing:
                     generator = ca.CodeGenerator(name)
-                    for function in functions:
+                    for function in units[name]:
                         generator.add(function)
-                    jobs.append(_Compile(compiler, Path(generator.generate(sources + os.sep)), paths[name]))
-            for job in jobs:
-                job.start()
+                    source = Path(generator.generate(str(self._sources) + os.sep))
+                    self._jobs.append(_Compile(compiler, source, paths[name], self._sources))
+                _LIVE.add(self)
+                for job in self._jobs:
+                    job.start()
+        except (OSError, RuntimeError, KeyError):  # no cache to write (no home, a read-only one)
+            self.end()
+            self.failed = True
+            return
+        self._paths = {name: str(path) for name, path in paths.items()}
+        if not missing:
+            self.paths = self._paths
+        elif not start:
+            self.failed = True
+
+    @property
+    def pending(self) -> bool:
+        return self.paths is None and not self.failed and os.getpid() == self._pid
+
+    def poll(self, wait: bool = False) -> dict[str, str] | None:
+        """The libraries' paths once every compile has ended well (waiting for them, if `wait`);
+        None while they run, or for good where one failed (``failed``)."""
+        if self.pending and all(job.done(wait) for job in self._jobs):
             try:
-                compiled = all(job.wait() for job in jobs)
-            finally:
-                for job in jobs:
-                    job.end()
-    except OSError:
-        return None
-    return {name: str(path) for name, path in paths.items()} if compiled else None
+                if all(job.finish() for job in self._jobs):
+                    self.paths = self._paths
+                else:
+                    self.failed = True
+            except OSError:
+                self.failed = True
+            self.end()
+        return self.paths
+
+    def end(self) -> None:
+        """Stop the compiles still running; remove their files and sources."""
+        if os.getpid() != self._pid:
+            return
+        for job in self._jobs:
+            job.end()
+        if self._sources is not None:
+            shutil.rmtree(self._sources, ignore_errors=True)
+            self._sources = None
+        _LIVE.discard(self)
 
 
 def forget(paths: Mapping[str, str]) -> None:
-    """Remove libraries from the cache (one that would not load): the next compile writes them again."""
+    """Remove libraries from the cache (one that would not load): the next build compiles them again."""
     for path in paths.values():
-        with contextlib.suppress(OSError):
-            os.unlink(path)
+        for stale in (Path(path), _record(Path(path))):
+            with contextlib.suppress(OSError):
+                stale.unlink()
 
 
 class _Compile:
     """One library compiled under a temporary name, renamed into place when complete."""
 
-    def __init__(self, compiler: str, source: Path, target: Path):
-        self.compiler, self.source, self.target = compiler, source, target
+    def __init__(self, compiler: list[str], source: Path, target: Path, scratch: Path):
+        self.compiler, self.source, self.target, self.scratch = compiler, source, target, scratch
         self.partial = target.with_name(f".{target.name}.{os.getpid()}.{time.monotonic_ns()}.tmp")
         self.process: subprocess.Popen | None = None
 
     def start(self) -> None:
-        # a session of its own: stopped here with all its passes (end), and a Ctrl-C at the
-        # terminal reaches the run alone, as with the pool's workers
-        self.process = subprocess.Popen([self.compiler, *FLAGS, str(self.source), "-o", str(self.partial), "-lm"],
+        # a process group of its own, ended here with all its passes (end): not by a Ctrl-C at
+        # the terminal, which reaches the run, as with the pool's workers
+        self.process = subprocess.Popen([*self.compiler, *FLAGS, str(self.source), "-o", str(self.partial), "-lm"],
                                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                        stderr=subprocess.DEVNULL, start_new_session=True)
+                                        stderr=subprocess.DEVNULL, env={**os.environ, "TMPDIR": str(self.scratch)},
+                                        process_group=0)
 
-    def wait(self) -> bool:
-        if self.process.wait() != 0:
+    def done(self, wait: bool) -> bool:
+        if wait:
+            self.process.wait()
+        return self.process.poll() is not None
+
+    def finish(self) -> bool:
+        """The library flushed to disk and renamed into place, its record beside it; False where
+        the compile failed."""
+        if self.process.returncode != 0:
             return False
+        with open(self.partial, "rb") as f:
+            data = f.read()
+            os.fsync(f.fileno())
+        record = self.partial.with_suffix(".record")
+        with open(record, "w") as f:
+            f.write(f"{len(data)} {hashlib.sha256(data).hexdigest()}\n")
+            f.flush()
+            os.fsync(f.fileno())
         os.replace(self.partial, self.target)
+        os.replace(record, _record(self.target))
         return True
 
     def end(self) -> None:
-        """Stop a compile still running (an interrupt, another one's failure); remove its file."""
+        """Stop a compile still running (its compiler cleans up after itself); remove its file."""
         if self.process is not None and self.process.poll() is None:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(self.process.pid, signal.SIGKILL)
-            self.process.wait()
-        self.partial.unlink(missing_ok=True)
+            for signal_, timeout in ((signal.SIGTERM, 2.0), (signal.SIGKILL, None)):
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(self.process.pid, signal_)
+                try:
+                    self.process.wait(timeout=timeout)
+                    break
+                except subprocess.TimeoutExpired:
+                    continue
+        for partial in (self.partial, self.partial.with_suffix(".record")):
+            partial.unlink(missing_ok=True)
+
+
+def _record(library: Path) -> Path:
+    return library.with_name(library.name + ".record")
+
+
+def _intact(library: Path) -> bool:
+    """The library is in the cache whole: its size and hash those recorded when it was compiled."""
+    try:
+        size, digest = _record(library).read_text().split()
+        data = library.read_bytes()
+    except (OSError, ValueError):
+        return False
+    return len(data) == int(size) and hashlib.sha256(data).hexdigest() == digest
 
 
 def _key(functions: Sequence[ca.Function], version: bytes) -> str:
@@ -133,22 +223,35 @@ def _key(functions: Sequence[ca.Function], version: bytes) -> str:
 
 def _remove_stale(directory: Path) -> None:
     now = time.time()
-    for partial in directory.glob(".*.tmp"):
+    for stale in directory.glob(".*"):
         try:
-            if now - partial.stat().st_mtime > STALE:
-                partial.unlink()
+            if now - stale.stat().st_mtime > STALE:
+                shutil.rmtree(stale) if stale.is_dir() else stale.unlink()
         except OSError:
             pass
 
 
 @functools.cache
-def _compiler() -> tuple[str, bytes] | None:
-    """The C compiler's path and its version text (part of every library's key), or None."""
-    path = shutil.which(os.environ.get("CC", "cc"))
+def _compiler() -> tuple[list[str], bytes] | None:
+    """The C compiler's command ($CC may hold flags or a wrapper: "ccache cc") and its version
+    text (part of every library's key), or None."""
+    command = shlex.split(os.environ.get("CC", "cc"))
+    path = shutil.which(command[0]) if command else None
     if path is None:
         return None
     try:
-        version = subprocess.run([path, "--version"], capture_output=True, timeout=30, check=True).stdout
+        version = subprocess.run([path, *command[1:], "--version"], capture_output=True, timeout=30,
+                                 check=True).stdout
     except (OSError, subprocess.SubprocessError):
         return None
-    return path, version
+    return [path, *command[1:]], version
+
+
+_LIVE: weakref.WeakSet[Build] = weakref.WeakSet()  # builds whose compiles may still run
+
+
+@atexit.register
+def end_builds() -> None:
+    """Stop every compile of this process still running (its end, an interrupted run's)."""
+    for build in list(_LIVE):
+        build.end()

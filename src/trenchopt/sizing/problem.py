@@ -43,7 +43,8 @@ from ..quantities import OUTPUTS
 from ..study import Study
 from ..interrupts import call_solver
 from ..interrupts import check as check_interrupted
-from . import compiled
+from .compiled import Build
+from .compiled import forget as forget_libraries
 from .buffered import BufferedFunction
 from .kkt import ActiveSetNewton, meets_first_order
 
@@ -211,6 +212,7 @@ class SizingProblem:
         self._solvers: dict[tuple, BufferedFunction] = {}
         self._libraries: dict[str, str] | None = None  # the compiled functions' libraries (compile)
         self._compile_tried = False
+        self._build: Build | None = None  # the libraries' build, while it runs
         self._solver(False, False)
         self._newton: ActiveSetNewton | None = None
         self.newton = newton  # warm re-solves try Newton on the active set first
@@ -308,12 +310,16 @@ class SizingProblem:
         """Newton on the NLP's KKT conditions (warm re-solves), built on first use."""
         if self._newton is None:
             self._newton = ActiveSetNewton(self._nlp)
+        if self._build is not None:
+            self._take_libraries()
         return self._newton
 
     def _solver(self, warm: bool, elastic: bool, max_iter: int | None = None) -> BufferedFunction:
         """Ipopt with cold or warm-start settings, on the NLP or the elastic NLP, with its default
         or another iteration limit, each built once (called through CasADi's buffer interface:
         buffered.py)."""
+        if self._build is not None:
+            self._take_libraries()
         key = (warm, elastic, max_iter)
         if key not in self._solvers:
             nlp = self._elastic_nlp if elastic else self._nlp
@@ -324,42 +330,57 @@ class SizingProblem:
             self._solvers[key] = BufferedFunction(ca.nlpsol("sizing", "ipopt", nlp, options))
         return self._solvers[key]
 
-    def compile(self) -> bool:
-        """Evaluate the NLP's functions as machine code from now on, where a C compiler is found
+    def compile(self, wait: bool = True, start: bool = True) -> bool:
+        """Evaluate the NLP's functions as machine code, where a C compiler is found
         (compiled.py): Ipopt's callbacks, Newton's evaluations and the readings of a result. The
-        results are the same to the bit; what changes is their cost (a front's or a batch's many
-        solves; compiling takes about a second once per structure, then the cache serves it).
-        True where the functions are compiled."""
+        results are the same to the bit; what changes is their cost. The cache holds the
+        libraries of a study sized before (35 ms to load); else they are compiled, about 1.3 s:
+        `wait` for them, or not (the interpreter meanwhile, the libraries taken by the first
+        solve after they are ready: a front's, a batch's). `start`: compile what the cache
+        lacks, else only load what it has (a pool's worker, whose parent compiles). True where
+        the functions are compiled now."""
         if not self._compile_tried:
             units = {NLP_LIBRARY: [*_oracle(self._solver(False, False)), self._kkt().parts,
                                    *(r.function for r in (*self._outputs, self._geometry, self._row_values,
                                                           self._lagrangian_grad_p, self._row_parameter_jacobian))],
                      ELASTIC_LIBRARY: _oracle(self._solver(False, True))}
-            libraries = compiled.libraries(units)  # an interrupt in it: tried again next time
+            self._build = Build(units, start)  # an interrupt before this: tried again next time
             self._compile_tried = True
-            if libraries is None:
-                return False  # the interpreter, as before
-            library = libraries[NLP_LIBRARY]
-            names = ("_geometry", "_row_values", "_lagrangian_grad_p", "_row_parameter_jacobian")
-            try:  # everything loaded before anything is replaced: a library that does not load is not used
-                loads = {name: BufferedFunction(ca.external(getattr(self, name).function.name(), library))
-                         for name in names}
-                outputs = [BufferedFunction(ca.external(r.function.name(), library)) for r in self._outputs]
-                parts = ca.external("kkt_parts", library)
-                solvers = {(False, elastic, None): BufferedFunction(ca.nlpsol(
-                    "sizing", "ipopt", libraries[ELASTIC_LIBRARY if elastic else NLP_LIBRARY],
-                    _library_options(IPOPT))) for elastic in (False, True)}
-            except RuntimeError:  # not a library that loads (a damaged file): the next compile writes it again
-                compiled.forget(libraries)
-                return False
-            for name, reading in loads.items():
-                setattr(self, name, reading)
-            self._outputs = outputs
-            self._kkt().use(parts)
-            self._libraries = libraries
-            self._solvers.clear()  # the others built again, on the libraries, as they are asked for
-            self._solvers.update(solvers)
+        self._take_libraries(wait)
         return self.compiled
+
+    def _take_libraries(self, wait: bool = False) -> None:
+        """Use the compiled libraries from now on if their build has ended well (between two
+        solves: the readings, Newton's evaluations and Ipopt's solvers all at once)."""
+        build = self._build
+        if build is None:
+            return
+        libraries = build.poll(wait)
+        if libraries is None and build.pending:
+            return
+        self._build = None
+        if libraries is None:
+            return  # the interpreter, as before
+        library = libraries[NLP_LIBRARY]
+        names = ("_geometry", "_row_values", "_lagrangian_grad_p", "_row_parameter_jacobian")
+        try:  # everything loaded before anything is replaced: a library that does not load is not used
+            loads = {name: BufferedFunction(ca.external(getattr(self, name).function.name(), library))
+                     for name in names}
+            outputs = [BufferedFunction(ca.external(r.function.name(), library)) for r in self._outputs]
+            parts = ca.external("kkt_parts", library)
+            solvers = {(False, elastic, None): BufferedFunction(ca.nlpsol(
+                "sizing", "ipopt", libraries[ELASTIC_LIBRARY if elastic else NLP_LIBRARY],
+                _library_options(IPOPT))) for elastic in (False, True)}
+        except RuntimeError:  # not a library that loads: the next build compiles it again
+            forget_libraries(libraries)
+            return
+        for name, reading in loads.items():
+            setattr(self, name, reading)
+        self._outputs = outputs
+        self._libraries = libraries
+        self._kkt().use(parts)
+        self._solvers.clear()  # the others built again, on the libraries, as they are asked for
+        self._solvers.update(solvers)
 
     @property
     def compiled(self) -> bool:
@@ -618,7 +639,7 @@ _BUILT = threading.local()  # per thread: the NLPs of the last studies sized (se
 KEEP_BUILT = 8
 
 
-def built(study: Study, objectives: Sequence[str] | None = None, compiled: bool = False) -> SizingProblem:
+def built(study: Study, objectives: Sequence[str] | None = None) -> SizingProblem:
     """The NLP of `study` over `objectives` (default: the study's), built once per thread and
     kept for KEEP_BUILT studies (the oldest built goes first): a notebook that sizes a study
     again, a front's points, a batch's cases. Keyed by the study's whole content (its
@@ -626,8 +647,7 @@ def built(study: Study, objectives: Sequence[str] | None = None, compiled: bool 
     differs in any value gets an NLP of its own; built on a copy of the study, so that editing
     the study's mappings in place afterwards changes no NLP kept here: a result never depends
     on what was sized before it. Per thread, because an NLP's solves share their memory (a
-    Dask worker with several threads runs several cases of one study at once). `compiled`: its
-    functions compiled (SizingProblem.compile), for the many solves of a front or a batch."""
+    Dask worker with several threads runs several cases of one study at once)."""
     objectives = tuple(dict.fromkeys(objectives or study.objective))
     key = (study.name, json.dumps(study.to_dict(), sort_keys=True, default=str), objectives)
     kept = _kept()
@@ -636,8 +656,6 @@ def built(study: Study, objectives: Sequence[str] | None = None, compiled: bool 
         while len(kept) >= KEEP_BUILT:
             kept.pop(next(iter(kept)))
         problem = kept[key] = SizingProblem(copy.deepcopy(study), objectives)
-    if compiled:
-        problem.compile()
     return problem
 
 
