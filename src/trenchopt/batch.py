@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import InputError
-from .execution import Outcome, run_cases
+from .execution import Outcome, run_cases, serial
 from .interrupts import check as check_interrupted
 from .scenarios import Scenario, route_length, scenario_study
 from .sizing.problem import SizingProblem, built
@@ -112,8 +112,10 @@ def size_scenarios(study: Study, scenarios: Sequence[Scenario] | None = None, *,
         bar.update(1)
 
     # the NLP's functions compiled (sizing/compiled.py), where the cache lacks them: before the
-    # cases for a batch they pay for, else beside them
-    built(base).compile(wait=len(todo) >= COMPILE_CASES)
+    # cases for a batch long enough to pay for the wait (a pool's workers then load them), else
+    # beside the cases where this process solves them
+    long = len(todo) >= COMPILE_CASES
+    built(base).compile(wait=long, start=long or serial(workers, scheduler))
     try:
         run_cases(size_scenario, [scenarios[i] for i in todo], shared=(base, method), workers=workers,
                   scheduler=scheduler, chunksize=1, on_outcome=finished)

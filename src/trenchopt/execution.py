@@ -273,8 +273,14 @@ def start_server(fn: Callable, workers: int | None = None, scheduler: Any = None
     """Start the server that forks a local pool's workers for runs of `fn` now, where they would
     use one (several workers, no Dask): its import of the model's modules (about 1 s) then goes
     on beside this process's own work until its first pool (a front's anchors and skeleton)."""
-    if scheduler is None and _pools(workers or default_workers()):
+    if not serial(workers, scheduler):
         _context(fn.__module__)
+
+
+def serial(workers: int | None = None, scheduler: Any = None) -> bool:
+    """Runs on `workers` (default: every core) and `scheduler` go serially in this process (one
+    worker, no Dask): the process that does their solves."""
+    return scheduler is None and not _pools(workers or default_workers())
 
 
 def _pools(workers: int, n_cases: int = 2) -> bool:

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import InfeasibleError, InputError, SolverError
-from .execution import CaseRunner, start_server
+from .execution import CaseRunner, serial, start_server
 from .interrupts import check as check_interrupted
 from .indicators import DEFAULT_REFERENCE, Normalisation, hypervolume, knee, non_dominated
 
@@ -258,7 +258,11 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     # the front's objectives leave free, at each point's integer choice
     ties = tuple(o for o in study.objective if o not in objectives)
     problem = built(study, objectives + ties)
-    problem.compile(wait=False)  # its functions compiled beside the first points, where the cache lacks them
+    # its functions compiled (sizing/compiled.py): loaded where the cache has them, else, where
+    # this process solves the points, compiled beside the first ones (a pool's workers, which
+    # take what the cache has as they start, would not see them, and the compile would take a
+    # core from them)
+    problem.compile(wait=False, start=serial(workers, scheduler))
     record = _Checkpoint(checkpoint, study, objectives, points, resume, restart, refine=(refine, resolution))
     # chains of the sweep, or rounds of refinement, that a pool may take: its server started now,
     # importing the model beside the anchors' solves
