@@ -183,3 +183,28 @@ def test_a_damaged_library_is_compiled_again_not_loaded(cache, damage):
                              capture_output=True, text=True, timeout=120)
         assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr
         assert library.read_bytes() == intact  # compiled again: the same source, the same library
+
+
+@needs_compiler
+def test_a_compile_ended_well_is_kept_at_the_end_and_a_gone_runs_files_are_swept(cache):
+    """Looking in the cache alone starts nothing, and a compile asked for after it starts; a
+    compile that has ended well when the process ends, before any solve took it, is installed
+    for the next process; the temporary files of a run of this machine that is gone (kill -9)
+    are removed by the next build at once."""
+    problem = SizingProblem(reference())
+    assert not problem.compile(wait=False, start=False) and problem._build is None
+    assert not problem.compile(wait=False)  # started, in the background
+    for job in problem._build._jobs:
+        job.process.wait()
+    compiled.end_builds()  # the end of the process
+    assert len(_libraries(cache)) == 2 and not any(cache.glob(".*"))
+    gone = subprocess.Popen(["true"])
+    gone.wait()
+    leftover = cache / f".trenchopt_nlp-x.so.{compiled._OWNER}.{gone.pid}.1.tmp"
+    leftover.write_bytes(b"")
+    sources = cache / f".sources.{compiled._OWNER}.{gone.pid}.2"
+    sources.mkdir()
+    alive = cache / f".trenchopt_nlp-x.so.{compiled._OWNER}.{os.getpid()}.3.tmp"  # this process's: kept
+    alive.write_bytes(b"")
+    assert SizingProblem(reference()).compile(start=False)
+    assert not leftover.exists() and not sources.exists() and alive.exists()

@@ -62,7 +62,9 @@ class ScenarioRun:
                 "error": self.error, "traceback": self.traceback}
 
 
-COMPILE_CASES = 300  # a batch this long waits for its NLP's compile (about 1.3 s; 10-15 % of each case's time after)
+# a batch this long waits for its NLP's compile where the cache lacks it (about 1.3 s; on two
+# workers each case 1.5 ms cheaper after, bench_batch: paid back in about 900 cases)
+COMPILE_CASES = 1000
 
 
 def scenario_problem(study: Study, scenario_study_: Study) -> SizingProblem:
@@ -71,7 +73,7 @@ def scenario_problem(study: Study, scenario_study_: Study) -> SizingProblem:
     scenario's parameter vector as its default (``p0``) and the scenario's study (hash, name).
     Scaling is the base study's, so the result does not depend on which scenario came first."""
     problem = built(study)
-    problem.compile(wait=False, start=False)  # the libraries the batch's process compiled, if ready
+    problem.compile(wait=False, start=False)  # what the cache has (a pool's worker), or the batch's own build
     try:
         return problem.with_study(scenario_study_)
     except ValueError:
@@ -112,7 +114,7 @@ def size_scenarios(study: Study, scenarios: Sequence[Scenario] | None = None, *,
         bar.update(1)
 
     # the NLP's functions compiled (sizing/compiled.py), where the cache lacks them: before the
-    # cases for a batch long enough to pay for the wait (a pool's workers then load them), else
+    # cases of a batch long enough to pay for the wait (a pool's workers then load them), else
     # beside the cases where this process solves them
     long = len(todo) >= COMPILE_CASES
     built(base).compile(wait=long, start=long or serial(workers, scheduler))

@@ -133,7 +133,7 @@ class CaseRunner:
 
     def in_process(self, n_cases: int) -> bool:
         """A run of `n_cases` goes serially in this process: one worker, or one case, no Dask."""
-        return self.scheduler is None and not _pools(self.workers, n_cases)
+        return serial(self.workers, self.scheduler, n_cases)
 
     def close(self) -> None:
         """Shut the pool down (its workers finish nothing more: every run has returned)."""
@@ -273,14 +273,14 @@ def start_server(fn: Callable, workers: int | None = None, scheduler: Any = None
     """Start the server that forks a local pool's workers for runs of `fn` now, where they would
     use one (several workers, no Dask): its import of the model's modules (about 1 s) then goes
     on beside this process's own work until its first pool (a front's anchors and skeleton)."""
-    if not serial(workers, scheduler):
+    if scheduler is None and not serial(workers):
         _context(fn.__module__)
 
 
-def serial(workers: int | None = None, scheduler: Any = None) -> bool:
-    """Runs on `workers` (default: every core) and `scheduler` go serially in this process (one
-    worker, no Dask): the process that does their solves."""
-    return scheduler is None and not _pools(workers or default_workers())
+def serial(workers: int | None = None, scheduler: Any = None, n_cases: int = 2) -> bool:
+    """A run of `n_cases` on `workers` (default: every core) and `scheduler` goes serially in
+    this process (one worker, or one case, no Dask): the process that does its solves."""
+    return scheduler is None and not _pools(workers or default_workers(), n_cases)
 
 
 def _pools(workers: int, n_cases: int = 2) -> bool:

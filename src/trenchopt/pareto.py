@@ -258,12 +258,12 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     # the front's objectives leave free, at each point's integer choice
     ties = tuple(o for o in study.objective if o not in objectives)
     problem = built(study, objectives + ties)
-    # its functions compiled (sizing/compiled.py): loaded where the cache has them, else, where
-    # this process solves the points, compiled beside the first ones (a pool's workers, which
-    # take what the cache has as they start, would not see them, and the compile would take a
-    # core from them)
-    problem.compile(wait=False, start=serial(workers, scheduler))
     record = _Checkpoint(checkpoint, study, objectives, points, resume, restart, refine=(refine, resolution))
+    if not record.finished:
+        # its functions compiled (sizing/compiled.py): loaded where the cache has them, else,
+        # where this process solves the points, compiled beside the first ones (a pool's
+        # workers, which take what the cache has as they start, would not see them)
+        problem.compile(wait=False, start=serial(workers, scheduler))
     # chains of the sweep, or rounds of refinement, that a pool may take: its server started now,
     # importing the model beside the anchors' solves
     if not record.finished and ((order is None and points > SEGMENT) or (refine > 1 and len(objectives) == 2)):
@@ -492,7 +492,7 @@ def _chain_case(shared, case) -> list:
 def _walk_chain(shared, points, first, finished) -> None:
     study, objectives, ties, method, others = shared
     problem = built(study, objectives + ties)
-    problem.compile(wait=False, start=False)  # a worker: the libraries its front's process compiled, if ready
+    problem.compile(wait=False, start=False)  # a pool's worker: the libraries the cache has
     incumbent, start, last_neighbour = first  # the chain's last point's neighbour (the next chain's first)
     for k, (i, kind, eps, stored) in enumerate(points):
         if stored is not None:

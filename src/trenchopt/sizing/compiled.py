@@ -4,7 +4,7 @@ CasADi evaluates an SX function by interpreting its expression graph. On the ref
 evaluation of the model's derivatives for Newton's method takes 17 us so, 1.0 us compiled; the
 callbacks of a cold Ipopt solve 0.43 ms, 0.09 ms compiled (the README, "Benchmarks"). Here CasADi
 writes the C source of a problem's functions, and the system's compiler ($CC, else cc) builds it
-into a shared library, about 1.3 s of a second core. The library is kept in a cache keyed by
+into a shared library: two compiles side by side, about 1.7 s of CPU, at the lowest priority. The library is kept in a cache keyed by
 the hash of its functions' expression graphs ($TRENCHOPT_CACHE, else $XDG_CACHE_HOME/trenchopt,
 else ~/.cache/trenchopt): a later process sizing the same study loads it in milliseconds. The
 graphs hold the scales of the study's variables, rows and objectives, which its bounds and
@@ -22,8 +22,9 @@ A library is compiled under a temporary name in the cache's directory, flushed t
 renamed into place when complete, beside a record of its size and hash that is checked before
 it is loaded (a library truncated by a crash is compiled again, not loaded); its sources and
 the compiler's own temporary files live in a directory of the cache that is removed after. A
-compile still running when the process ends is stopped; one whose process was killed finishes
-on its own, and what it leaves is removed by a later build (STALE).
+process that ends normally waits for a compile still running and installs it (the next process
+finds it); an interrupted run stops it; one whose process was killed finishes on its own, and
+what it leaves is removed by the next build on this machine (or after STALE, elsewhere).
 """
 from __future__ import annotations
 
@@ -38,13 +39,13 @@ import shutil
 import signal
 import subprocess
 import time
-import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import casadi as ca
 
 FLAGS = ("-O1", "-fPIC", "-shared", "-ffp-contract=off")
+_OWNER = platform.node().replace(".", "_") or "host"  # this machine, in the names of temporary files
 STALE = 600.0  # seconds: a temporary file or directory this old in the cache is a killed compile's
 
 
@@ -83,7 +84,7 @@ class Build:
             missing = [name for name, path in paths.items() if not _intact(path)]
             if missing and start:
                 directory.mkdir(parents=True, exist_ok=True)
-                self._sources = directory / f".sources.{os.getpid()}.{time.monotonic_ns()}"
+                self._sources = directory / f".sources.{_OWNER}.{os.getpid()}.{time.monotonic_ns()}"
                 self._sources.mkdir()
                 for name in missing:
                     generator = ca.CodeGenerator(name)
@@ -94,7 +95,7 @@ class Build:
                 _LIVE.add(self)
                 for job in self._jobs:
                     job.start()
-        except (OSError, RuntimeError, KeyError):  # no cache to write (no home, a read-only one)
+        except (OSError, RuntimeError):  # no cache to write (no home, a read-only one)
             self.end()
             self.failed = True
             return
@@ -122,11 +123,18 @@ class Build:
             self.end()
         return self.paths
 
-    def end(self) -> None:
-        """Stop the compiles still running; remove their files and sources."""
+    def end(self, wait: bool = False) -> None:
+        """Stop the compiles still running (or `wait` for them), and install those that have
+        ended well (the next process finds them); remove the rest of their files, and their
+        sources."""
         if os.getpid() != self._pid:
             return
         for job in self._jobs:
+            if wait and job.process is not None:
+                job.done(wait=True)
+            if job.process is not None and job.process.poll() == 0:
+                with contextlib.suppress(OSError):
+                    job.finish()
             job.end()
         if self._sources is not None:
             shutil.rmtree(self._sources, ignore_errors=True)
@@ -147,13 +155,14 @@ class _Compile:
 
     def __init__(self, compiler: list[str], source: Path, target: Path, scratch: Path):
         self.compiler, self.source, self.target, self.scratch = compiler, source, target, scratch
-        self.partial = target.with_name(f".{target.name}.{os.getpid()}.{time.monotonic_ns()}.tmp")
+        self.partial = target.with_name(f".{target.name}.{_OWNER}.{os.getpid()}.{time.monotonic_ns()}.tmp")
         self.process: subprocess.Popen | None = None
 
     def start(self) -> None:
-        # a process group of its own, ended here with all its passes (end): not by a Ctrl-C at
-        # the terminal, which reaches the run, as with the pool's workers
-        self.process = subprocess.Popen([*self.compiler, *FLAGS, str(self.source), "-o", str(self.partial), "-lm"],
+        # at the lowest priority (the solves it runs beside keep their core), in a process group
+        # of its own, ended here with all its passes (end): not by a Ctrl-C at the terminal,
+        # which reaches the run, as with the pool's workers
+        self.process = subprocess.Popen([*_NICE, *self.compiler, *FLAGS, str(self.source), "-o", str(self.partial), "-lm"],
                                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                         stderr=subprocess.DEVNULL, env={**os.environ, "TMPDIR": str(self.scratch)},
                                         process_group=0)
@@ -195,6 +204,9 @@ class _Compile:
             partial.unlink(missing_ok=True)
 
 
+_NICE = (shutil.which("nice"), "-n", "19") if shutil.which("nice") else ()
+
+
 def _record(library: Path) -> Path:
     return library.with_name(library.name + ".record")
 
@@ -222,13 +234,33 @@ def _key(functions: Sequence[ca.Function], version: bytes) -> str:
 
 
 def _remove_stale(directory: Path) -> None:
+    """Remove what killed compiles left: a file or directory of a process of this machine that
+    is gone (its names hold the machine and the process), and anything older than STALE."""
     now = time.time()
     for stale in directory.glob(".*"):
         try:
-            if now - stale.stat().st_mtime > STALE:
+            if _orphaned(stale.name) or now - stale.stat().st_mtime > STALE:
                 shutil.rmtree(stale) if stale.is_dir() else stale.unlink()
         except OSError:
             pass
+
+
+def _orphaned(name: str) -> bool:
+    """The temporary file `name` is a process's of this machine that is gone."""
+    parts = name.split(".")
+    if _OWNER not in parts:
+        return False
+    try:
+        pid = int(parts[parts.index(_OWNER) + 1])
+    except (IndexError, ValueError):
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except OSError:
+        return False
+    return False
 
 
 @functools.cache
@@ -247,11 +279,15 @@ def _compiler() -> tuple[list[str], bytes] | None:
     return [path, *command[1:]], version
 
 
-_LIVE: weakref.WeakSet[Build] = weakref.WeakSet()  # builds whose compiles may still run
+_LIVE: set[Build] = set()  # builds whose compiles may still run (held here until they end)
 
 
-@atexit.register
-def end_builds() -> None:
-    """Stop every compile of this process still running (its end, an interrupted run's)."""
+def end_builds(wait: bool = False) -> None:
+    """End every build of this process: its compiles stopped (an interrupted run) or waited
+    for and installed (`wait`: the process's normal end, so that a short run's compile is not
+    lost; at most the compile's own second or so)."""
     for build in list(_LIVE):
-        build.end()
+        build.end(wait)
+
+
+atexit.register(end_builds, wait=True)

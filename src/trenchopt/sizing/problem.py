@@ -211,7 +211,7 @@ class SizingProblem:
         self._row_parameter_jacobian = _reading("dg_dp", [z, p], [ca.jacobian(g[:nr], p)])
         self._solvers: dict[tuple, BufferedFunction] = {}
         self._libraries: dict[str, str] | None = None  # the compiled functions' libraries (compile)
-        self._compile_tried = False
+        self._compile_attempt = 0  # 1: its libraries looked for in the cache, 2: their compile started too
         self._build: Build | None = None  # the libraries' build, while it runs
         self._solver(False, False)
         self._newton: ActiveSetNewton | None = None
@@ -334,26 +334,34 @@ class SizingProblem:
         """Evaluate the NLP's functions as machine code, where a C compiler is found
         (compiled.py): Ipopt's callbacks, Newton's evaluations and the readings of a result. The
         results are the same to the bit; what changes is their cost. The cache holds the
-        libraries of a study sized before (35 ms to load); else they are compiled, about 1.3 s:
-        `wait` for them, or not (the interpreter meanwhile, the libraries taken by the first
-        solve after they are ready: a front's, a batch's). `start`: compile what the cache
-        lacks, else only load what it has (a pool's worker, whose parent compiles). True where
-        the functions are compiled now."""
-        if not self._compile_tried:
+        libraries where this study's NLP was compiled before (35 ms to load); else `start`
+        compiles them (about 1.7 s of CPU at the lowest priority), where not `start` the
+        interpreter stays (a pool's worker: what the cache has as it starts). `wait` for them,
+        or not: the interpreter meanwhile, the libraries taken at the first solve after they
+        are ready. True where the functions are compiled now."""
+        attempt = 2 if start else 1  # compiling asked for, or loading only
+        if attempt > self._compile_attempt and not self.compiled:
             units = {NLP_LIBRARY: [*_oracle(self._solver(False, False)), self._kkt().parts,
-                                   *(r.function for r in (*self._outputs, self._geometry, self._row_values,
-                                                          self._lagrangian_grad_p, self._row_parameter_jacobian))],
+                                   *(r.function for r in (*self._outputs, *self._readings().values()))],
                      ELASTIC_LIBRARY: _oracle(self._solver(False, True))}
+            if self._build is not None:
+                self._build.end()
             self._build = Build(units, start)  # an interrupt before this: tried again next time
-            self._compile_tried = True
+            self._compile_attempt = attempt
         self._take_libraries(wait)
         return self.compiled
 
+    def _readings(self) -> dict[str, BufferedFunction]:
+        """The readings of a result (each context's outputs aside), by attribute."""
+        return {name: getattr(self, name) for name in ("_geometry", "_row_values", "_lagrangian_grad_p",
+                                                       "_row_parameter_jacobian")}
+
     def _take_libraries(self, wait: bool = False) -> None:
-        """Use the compiled libraries from now on if their build has ended well (between two
-        solves: the readings, Newton's evaluations and Ipopt's solvers all at once)."""
+        """Use the compiled libraries from now on if their build has ended well: the readings,
+        Newton's evaluations and Ipopt's solvers at once, at the next call for one of them (the
+        same numbers either side of it)."""
         build = self._build
-        if build is None:
+        if build is None or self._libraries is not None:
             return
         libraries = build.poll(wait)
         if libraries is None and build.pending:
@@ -362,10 +370,9 @@ class SizingProblem:
         if libraries is None:
             return  # the interpreter, as before
         library = libraries[NLP_LIBRARY]
-        names = ("_geometry", "_row_values", "_lagrangian_grad_p", "_row_parameter_jacobian")
         try:  # everything loaded before anything is replaced: a library that does not load is not used
-            loads = {name: BufferedFunction(ca.external(getattr(self, name).function.name(), library))
-                     for name in names}
+            loads = {name: BufferedFunction(ca.external(reading.function.name(), library))
+                     for name, reading in self._readings().items()}
             outputs = [BufferedFunction(ca.external(r.function.name(), library)) for r in self._outputs]
             parts = ca.external("kkt_parts", library)
             solvers = {(False, elastic, None): BufferedFunction(ca.nlpsol(
