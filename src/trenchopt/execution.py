@@ -273,7 +273,7 @@ def start_server(fn: Callable, workers: int | None = None, scheduler: Any = None
     """Start the server that forks a local pool's workers for runs of `fn` now, where they would
     use one (several workers, no Dask): its import of the model's modules (about 1 s) then goes
     on beside this process's own work until its first pool (a front's anchors and skeleton)."""
-    if scheduler is None and not serial(workers):
+    if scheduler is None and _pools(workers or default_workers()):
         _context(fn.__module__)
 
 

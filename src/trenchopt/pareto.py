@@ -259,15 +259,15 @@ def compute_front(study: Study, objectives: Sequence[str], points: int | None = 
     ties = tuple(o for o in study.objective if o not in objectives)
     problem = built(study, objectives + ties)
     record = _Checkpoint(checkpoint, study, objectives, points, resume, restart, refine=(refine, resolution))
-    if not record.finished:
+    if not record.finished:  # points to solve (else the checkpoint is read back whole)
         # its functions compiled (sizing/compiled.py): loaded where the cache has them, else,
         # where this process solves the points, compiled beside the first ones (a pool's
         # workers, which take what the cache has as they start, would not see them)
         problem.compile(wait=False, start=serial(workers, scheduler))
-    # chains of the sweep, or rounds of refinement, that a pool may take: its server started now,
-    # importing the model beside the anchors' solves
-    if not record.finished and ((order is None and points > SEGMENT) or (refine > 1 and len(objectives) == 2)):
-        start_server(_chain_case, workers, scheduler)
+        # chains of the sweep, or rounds of refinement, that a pool may take: its server
+        # started now, importing the model beside the anchors' solves
+        if (order is None and points > SEGMENT) or (refine > 1 and len(objectives) == 2):
+            start_server(_chain_case, workers, scheduler)
     results: dict[int, SizingResult] = {}
     solutions: dict[int, NLPSolution] = {}  # point -> its final NLP solution (of this run or the checkpoint)
     n_anchor = len(objectives)

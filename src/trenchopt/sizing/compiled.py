@@ -132,7 +132,7 @@ class Build:
         for job in self._jobs:
             if wait and job.process is not None:
                 job.done(wait=True)
-            if job.process is not None and job.process.poll() == 0:
+            if not job.installed and job.process is not None and job.process.poll() == 0:
                 with contextlib.suppress(OSError):
                     job.finish()
             job.end()
@@ -157,6 +157,7 @@ class _Compile:
         self.compiler, self.source, self.target, self.scratch = compiler, source, target, scratch
         self.partial = target.with_name(f".{target.name}.{_OWNER}.{os.getpid()}.{time.monotonic_ns()}.tmp")
         self.process: subprocess.Popen | None = None
+        self.installed = False  # renamed into place (finish)
 
     def start(self) -> None:
         # at the lowest priority (the solves it runs beside keep their core), in a process group
@@ -187,6 +188,7 @@ class _Compile:
             os.fsync(f.fileno())
         os.replace(self.partial, self.target)
         os.replace(record, _record(self.target))
+        self.installed = True
         return True
 
     def end(self) -> None:

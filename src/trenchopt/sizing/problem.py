@@ -322,13 +322,19 @@ class SizingProblem:
             self._take_libraries()
         key = (warm, elastic, max_iter)
         if key not in self._solvers:
-            nlp = self._elastic_nlp if elastic else self._nlp
-            options = {**IPOPT, **(WARM if warm else {}), **({"ipopt.max_iter": max_iter} if max_iter else {})}
-            if self._libraries is not None:  # the NLP's functions compiled
-                nlp = self._libraries[ELASTIC_LIBRARY if elastic else NLP_LIBRARY]
-                options = _library_options(options)
-            self._solvers[key] = BufferedFunction(ca.nlpsol("sizing", "ipopt", nlp, options))
+            self._solvers[key] = self._ipopt(*key, self._libraries)
         return self._solvers[key]
+
+    def _ipopt(self, warm: bool, elastic: bool, max_iter: int | None, libraries) -> BufferedFunction:
+        """A new Ipopt solver of ``_solver``'s kind, on the NLP's expressions or, given
+        `libraries`, on their compiled functions."""
+        options = {**IPOPT, **(WARM if warm else {}), **({"ipopt.max_iter": max_iter} if max_iter else {})}
+        if libraries is None:
+            nlp = self._elastic_nlp if elastic else self._nlp
+        else:
+            nlp = libraries[ELASTIC_LIBRARY if elastic else NLP_LIBRARY]
+            options.pop("expand")  # no expression left to expand
+        return BufferedFunction(ca.nlpsol("sizing", "ipopt", nlp, options))
 
     def compile(self, wait: bool = True, start: bool = True) -> bool:
         """Evaluate the NLP's functions as machine code, where a C compiler is found
@@ -344,8 +350,6 @@ class SizingProblem:
             units = {NLP_LIBRARY: [*_oracle(self._solver(False, False)), self._kkt().parts,
                                    *(r.function for r in (*self._outputs, *self._readings().values()))],
                      ELASTIC_LIBRARY: _oracle(self._solver(False, True))}
-            if self._build is not None:
-                self._build.end()
             self._build = Build(units, start)  # an interrupt before this: tried again next time
             self._compile_attempt = attempt
         self._take_libraries(wait)
@@ -375,9 +379,7 @@ class SizingProblem:
                      for name, reading in self._readings().items()}
             outputs = [BufferedFunction(ca.external(r.function.name(), library)) for r in self._outputs]
             parts = ca.external("kkt_parts", library)
-            solvers = {(False, elastic, None): BufferedFunction(ca.nlpsol(
-                "sizing", "ipopt", libraries[ELASTIC_LIBRARY if elastic else NLP_LIBRARY],
-                _library_options(IPOPT))) for elastic in (False, True)}
+            solvers = {(False, elastic, None): self._ipopt(False, elastic, None, libraries) for elastic in (False, True)}
         except RuntimeError:  # not a library that loads: the next build compiles it again
             forget_libraries(libraries)
             return
@@ -613,11 +615,6 @@ class SizingProblem:
         if not sol.elastic:
             return np.zeros(self.n_rows)
         return np.maximum(sol.z[self.n_vars:], 0.0) * self.row_scale
-
-
-def _library_options(options: dict) -> dict:
-    """Ipopt's options for an NLP whose functions are a compiled library: no expression left to expand."""
-    return {k: v for k, v in options.items() if k != "expand"}
 
 
 def _oracle(solver: BufferedFunction) -> list:
