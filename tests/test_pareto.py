@@ -49,18 +49,22 @@ def test_front_point_equals_brute_force_at_its_epsilon(production_front, k):
     assert objective_value(front.results[i], "mass") == pytest.approx(objective_value(brute, "mass"), rel=2e-6)
 
 
-def test_a_front_point_is_no_heavier_than_brute_force_over_the_drum_radius():
+@pytest.mark.parametrize("points, i, reference_mass", [(50, 24, 27521.04), (10, 6, 27514.93)])
+def test_a_front_point_is_no_heavier_than_brute_force_over_the_drum_radius(points, i, reference_mass):
     """The production front with m and n fixed (15 x 6, the benchmark's), at its 23rd of 50 points: its
     drum radius is where two basins meet (R 0.216 m; a local optimum at 0.239 m, the edge of an
-    interval of R, weighs 27,641 kg against 27,521). The reference is independent of the search's
-    starts: the least mass over a grid of drum radii, each R fixed (with m and n fixed too, one
-    cold solve each, enumeration's), then refined by a bounded scalar search around the best;
-    the front's point is feasible, so it can only be as light or lighter."""
+    interval of R, weighs 27,641 kg against 27,521). At the 5th of 10 points (index 6: two
+    anchors first), the root of the interval of R that holds the lighter basin (R 0.214 m) ends
+    in the other (0.171 m: 27,627.78 kg, what the front gave before every interval's root held
+    on an edge was solved on from it), and the next interval's root stops on its edge (0.239 m).
+    The reference is independent of the search's starts: the least mass over a grid of drum
+    radii, each R fixed (with m and n fixed too, one cold solve each, enumeration's), then
+    refined by a bounded scalar search around the best; the front's point is feasible, so it can
+    only be as light or lighter."""
     from scipy.optimize import minimize_scalar
 
     study = reference().with_limits(vdot_required=0.01245).fix("m", 15).fix("n", 6)
-    front = compute_front(study, ("mass", "-vdot"), 50, progress=False, refine=0)
-    i = 24  # the sweep's 23rd point (two anchors first)
+    front = compute_front(study, ("mass", "-vdot"), points, progress=False, refine=0)
     eps = front.eps[i]
 
     def least_mass(R: float) -> float:
@@ -72,7 +76,7 @@ def test_a_front_point_is_no_heavier_than_brute_force_over_the_drum_radius():
     k = int(np.argmin(values))
     best = minimize_scalar(least_mass, bounds=(grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]),
                            method="bounded", options={"xatol": 1e-7})
-    assert best.fun == pytest.approx(27521.04, rel=1e-5)  # the reference finds the lighter basin
+    assert best.fun == pytest.approx(reference_mass, rel=1e-5)  # the reference finds the lighter basin
     assert objective_value(front.results[i], "mass") <= best.fun * (1 + 1e-7)
 
 

@@ -314,13 +314,13 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     solved, failure = _roots(problem, node, result,
                              root_starts(problem, start, extra_starts, empty_regions, sliver, neighbour), root)
     if not names:  # one continuous problem: the best of its basins
-        sol, held = None, None
+        sol = None
         for alt, region in solved:
+            if region:  # on the whole range of R from its point, as each region's leaves below
+                alt = _off_region_edge(node, problem, alt, region["R"])
             if sol is None or alt.f < sol.f - _tie(sol.f):
-                sol, held = alt, region.get("R")
+                sol = alt
         sol = sol if sol is not None else failure
-        if held:  # the best is a region's: on the whole range of R from its point (as a leaf below)
-            sol = _off_region_edge(node, problem, sol, held)
         result.nodes = 1
         result.solution = sol if sol.success else None
         if not sol.success and sol.status != INFEASIBLE:
@@ -537,10 +537,15 @@ def _off_region_edge(solve, problem: SizingProblem, sol: NLPSolution, region: tu
     A point with R inside the interval (its bounds inactive), or on an edge that is the study's
     own bound, is already a KKT point on the whole range, and is kept as it is.
 
-    The re-solve starts without the multiplier of the edge, whose bound is gone: Newton would
-    take R's bound as still active from it and hold R on the study's own bound instead, and go
-    from there to another basin (R 0.239 -> 0.171 m at a point of the front with m and n fixed,
-    27,641 kg kept against the optimum's 27,521 kg at R 0.216 m, which the re-solve now finds)."""
+    Newton follows the edge as it widens to the whole range (``ActiveSetNewton.follow``: R stays
+    on it while its multiplier keeps its sign, and leaves it at the local minimum beyond), and
+    Ipopt, where that does not verify, starts without the edge's multiplier. Newton at once on
+    the whole range takes R's bound as still active and holds R on the study's own bound, and
+    goes from there to another basin (R 0.239 -> 0.171 m at a point of the front with m and n
+    fixed, 27,641 kg kept against the optimum's 27,521 kg at R 0.216 m, which the re-solve now
+    finds). Each root of a continuous search held on an edge is solved so; from its point alone
+    on the whole range, Newton left 159 Ipopt solves to the 50-point reference front with m, n
+    fixed, following the edge 35 (33 without these re-solves)."""
     j = problem.index("R")
     R = problem.value(sol.z, "R")
     var = problem.study.variables["R"]
@@ -550,7 +555,8 @@ def _off_region_edge(solve, problem: SizingProblem, sol: NLPSolution, region: tu
         return sol
     lam_x = sol.lam_x.copy()
     lam_x[j] = 0.0
-    whole = solve(replace(sol, lam_x=lam_x), **kw)
+    held = (j, problem.scaled("R", region[0]), problem.scaled("R", region[1]), sol.lam_x[j])
+    whole = solve(replace(sol, lam_x=lam_x, held=held), **kw)
     return whole if whole.success and whole.f <= sol.f + _tie(sol.f) else sol
 
 

@@ -32,6 +32,8 @@ import numpy as np
 from . import kkt_kernels as kernels
 
 MAX_CHANGES = 4
+MIN_STEP = 1 / 16  # of a path of bounds (follow): the shortest step tried
+MAX_STEPS = 8  # the solves a path may take
 
 # the compiled kernels ready when this module is (from numba's cache): a sweep's first re-solve,
 # and a Ctrl-C in it, do not wait for the loader
@@ -100,6 +102,44 @@ class ActiveSetNewton:
             return None
         z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg = (np.ascontiguousarray(a, dtype=float)
                                                    for a in (z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg))
+        return self._solve(z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, t0)
+
+    def follow(self, z0, lam_g0, lam_x0, lbx0, ubx0, lbx, ubx, lbg, ubg, p) -> NewtonResult | None:
+        """`solve` for the variable bounds (lbx, ubx), along a path from (lbx0, ubx0), the
+        bounds under which (z0, lam_g0, lam_x0) is the solution: the bounds that differ move
+        in steps (the first half the way, each next one twice the last that verified, halved
+        after a failure, down to MIN_STEP), each step solved from the one before. A point held
+        on a bound that widens follows it while its multiplier keeps its sign, and leaves it
+        where the sign turns (a local minimum beyond the old bound), which Newton from the
+        start, at once on the wide bounds, does not reach. None where a step below MIN_STEP
+        fails or MAX_STEPS are spent (then solve with Ipopt)."""
+        t0 = time.perf_counter()
+        if len(lam_g0) != self.m or len(lam_x0) != self.n or len(p) != self._n_p:
+            return None
+        z, lam_g, lam_x, lbx0, ubx0, lbx, ubx, lbg, ubg = (
+            np.ascontiguousarray(a, dtype=float) for a in (z0, lam_g0, lam_x0, lbx0, ubx0, lbx, ubx, lbg, ubg))
+        moved = np.flatnonzero((lbx0 != lbx) | (ubx0 != ubx))
+        t, step, iterations = 0.0, 0.5, 0
+        for _ in range(MAX_STEPS):
+            s = min(1.0, t + step)
+            lo, hi = lbx0.copy(), ubx0.copy()
+            lo[moved] += s * (lbx[moved] - lbx0[moved])
+            hi[moved] += s * (ubx[moved] - ubx0[moved])
+            found = self._solve(z, lam_g, lam_x, lo, hi, lbg, ubg, p, t0)
+            if found is None:
+                step *= 0.5
+                if step < MIN_STEP:
+                    return None
+                continue
+            t, step, iterations = s, 2.0 * step, iterations + found.iterations
+            if t == 1.0:
+                found.iterations, found.wall_time = iterations, time.perf_counter() - t0
+                return found
+            z, lam_g, lam_x = found.z, found.lam_g, found.lam_x
+        return None
+
+    def _solve(self, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, t0) -> NewtonResult | None:
+        """`solve` on arrays already checked and converted; t0: when the solve began."""
         z, rows, bounds, lam = kernels.start_sets(z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg)
         iterations = 0
         J = self.evaluate(z, p, lam)[2]

@@ -108,6 +108,10 @@ class NLPSolution:
     # one lexicographic search also None -> the cold start's root, where R has no regions
     # (never along a front)
     roots: dict | None = field(default=None, repr=False)
+    # a start held on an edge of an interval of one variable that a re-solve widens (integer.
+    # _off_region_edge): (its column, the interval's scaled lo and hi, that bound's multiplier);
+    # Newton follows the widening edge from it (ActiveSetNewton.follow)
+    held: tuple | None = field(default=None, repr=False)
 
 
 class SizingProblem:
@@ -522,7 +526,13 @@ class SizingProblem:
         if not self.newton or start.elastic:
             return None
         t0, evaluated = time.perf_counter(), self._kkt().eval_time
-        kkt = self._kkt().solve(start.z[: self.n_vars], start.lam_g, start.lam_x, lbz, ubz, lbg, ubg, p)
+        if start.held is None:
+            kkt = self._kkt().solve(start.z[: self.n_vars], start.lam_g, start.lam_x, lbz, ubz, lbg, ubg, p)
+        else:
+            j, lo, hi, multiplier = start.held
+            lbz0, ubz0, lam_x = lbz.copy(), ubz.copy(), start.lam_x.copy()
+            lbz0[j], ubz0[j], lam_x[j] = max(lbz[j], lo), min(ubz[j], hi), multiplier
+            kkt = self._kkt().follow(start.z[: self.n_vars], start.lam_g, lam_x, lbz0, ubz0, lbz, ubz, lbg, ubg, p)
         check_interrupted()  # CasADi's function calls swallow a Ctrl-C too
         if kkt is None:
             return None
@@ -552,7 +562,7 @@ class SizingProblem:
                   and np.all(g >= lbg - ROW_TOL * np.maximum(1.0, np.abs(lbg))))
         if not inside or not meets_first_order(grad, J, z, g, lbz, ubz, lbg, ubg):
             return None
-        return replace(start, f=f, status=STATIONARY_STATUS, success=True, iterations=0,
+        return replace(start, f=f, status=STATIONARY_STATUS, success=True, iterations=0, held=None,
                        wall_time=time.perf_counter() - t0, method="stationary",
                        callback_time=self._kkt().eval_time - evaluated)
 
