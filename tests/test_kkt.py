@@ -128,3 +128,33 @@ def test_a_polish_skipped_at_a_stationary_start_keeps_ipopts_t_act(monkeypatch):
                 same += 1
                 assert a.outputs["T_act"] == pytest.approx(b.outputs["T_act"], rel=1e-8)
         assert same >= len(fast.results) - 1
+
+
+@pytest.mark.parametrize("k", [2, 3])
+def test_newton_follows_an_intervals_edge_out_to_the_local_minimum_beyond_it(k):
+    """The m, n fixed study at the 10-point front's point 6 (vdot >= 0.018630 m^3/s): the root
+    of the k-th interval of R stops on its lower edge (integer._off_region_edge solves it on
+    over the whole range). Newton at once on the whole range from that point does not verify;
+    following the edge as it widens (ActiveSetNewton.follow) it does, at a point lighter than
+    the edge's, which Ipopt alone, from the cold start with R boxed to 1 % around it, confirms
+    as a local minimum (the same mass to 1e-8, the same R to 1e-6)."""
+    from dataclasses import replace
+
+    from trenchopt.sizing import integer
+
+    study = reference().with_limits(vdot_required=0.0186297850977821).fix("m", 15).fix("n", 6)
+    problem = SizingProblem(study)
+    region = integer.r_regions(problem)[k]
+    edge = problem.solve(MASS, box={"R": region})
+    assert edge.success and problem.value(edge.z, "R") == pytest.approx(region[0], rel=1e-9)
+    j = problem.index("R")
+    lam_x = edge.lam_x.copy()
+    lam_x[j] = 0.0
+    assert problem.newton_solve(MASS, replace(edge, lam_x=lam_x)) is None  # at once: no
+    whole = integer._off_region_edge(lambda start, **kw: problem.solve(MASS, start=start, **kw), problem, edge, region)
+    assert whole.method == "newton" and whole.f < edge.f
+    R = problem.value(whole.z, "R")
+    assert R < region[0] * 0.99
+    boxed = SizingProblem(study, newton=False).solve(MASS, box={"R": (0.99 * R, 1.01 * R)})
+    assert boxed.success and boxed.f == pytest.approx(whole.f, rel=1e-8)
+    assert problem.value(boxed.z, "R") == pytest.approx(R, rel=1e-6)
