@@ -208,3 +208,38 @@ def test_a_compile_ended_well_is_kept_at_the_end_and_a_gone_runs_files_are_swept
     alive.write_bytes(b"")
     assert SizingProblem(reference()).compile(start=False)
     assert not leftover.exists() and not sources.exists() and alive.exists()
+
+
+@needs_compiler
+def test_the_cache_keeps_the_most_recently_used_libraries_within_its_limit(cache, monkeypatch):
+    """Beyond CACHE_BYTES the least recently used libraries go, with their records (``_prune``,
+    after each library installed): a library found in the cache counts as used then (its time
+    refreshed), one just compiled is the newest. Of the reference study's libraries (made the
+    oldest, then found), a second study's (just compiled) and three older ones of other studies,
+    a limit that holds all but about one and a half of the others keeps the two studies' and the
+    newest other."""
+    pruned = []
+    prune = compiled._prune
+    monkeypatch.setattr(compiled, "_prune", lambda directory, limit: pruned.append(limit) or prune(directory, limit))
+    study = reference()
+    assert SizingProblem(study).compile()
+    own = [cache / name for name in _libraries(cache)]
+    assert SizingProblem(study.fix("m", 15).fix("n", 6)).compile()  # another structure
+    second = [cache / name for name in _libraries(cache) if cache / name not in own]
+    assert len(own) == len(second) == 2 and pruned == [compiled.CACHE_BYTES] * 4  # after each install
+    size, old = max(p.stat().st_size for p in own + second), time.time() - 3600
+    others = []
+    for k in range(3):
+        other = cache / f"trenchopt_nlp-{k:024d}.so"
+        other.write_bytes(b"\0" * size)
+        compiled._record(other).write_text(f"{size} {hashlib.sha256(other.read_bytes()).hexdigest()}\n")
+        os.utime(other, (old + k, old + k))
+        others.append(other)
+    for p in own:
+        os.utime(p, (old - 10, old - 10))  # older than every other, until found
+    clear_built()
+    assert SizingProblem(study).compile(start=False)  # found: used now
+    assert all(p.stat().st_mtime > old + 60 for p in own)
+    compiled._prune(cache, sum(p.stat().st_size for p in own + second) + 1.5 * size)
+    assert all(p.exists() and compiled._record(p).exists() for p in own + second + others[2:])
+    assert not any(p.exists() or compiled._record(p).exists() for p in others[:2])

@@ -8,7 +8,8 @@ into a shared library: two compiles side by side, about 1.7 s of CPU, at the low
 the hash of its functions' expression graphs ($TRENCHOPT_CACHE, else $XDG_CACHE_HOME/trenchopt,
 else ~/.cache/trenchopt): a later process sizing the same study loads it in milliseconds. The
 graphs hold the scales of the study's variables, rows and objectives, which its bounds and
-limits set: a study whose bounds or limits change is a new key, compiled afresh.
+limits set: a study whose bounds or limits change is a new key, compiled afresh. The cache keeps
+the most recently used libraries (found or compiled) up to CACHE_BYTES.
 
 A build (``Build``) either finds its libraries in the cache or starts their compiles and goes
 on: the caller keeps solving with the interpreter and takes the libraries when ``poll`` finds
@@ -47,6 +48,7 @@ import casadi as ca
 FLAGS = ("-O1", "-fPIC", "-shared", "-ffp-contract=off")
 _OWNER = platform.node().replace(".", "_") or "host"  # this machine, in the names of temporary files
 STALE = 600.0  # seconds: a temporary file or directory this old in the cache is a killed compile's
+CACHE_BYTES = 200e6  # the compiled libraries kept, the least recently used removed beyond (about 750 studies)
 
 
 def enabled() -> bool:
@@ -82,6 +84,8 @@ class Build:
             if directory.is_dir():
                 _remove_stale(directory)
             missing = [name for name, path in paths.items() if not _intact(path)]
+            for name in paths.keys() - missing:
+                _used(paths[name])
             if missing and start:
                 directory.mkdir(parents=True, exist_ok=True)
                 self._sources = directory / f".sources.{_OWNER}.{os.getpid()}.{time.monotonic_ns()}"
@@ -189,6 +193,7 @@ class _Compile:
         os.replace(self.partial, self.target)
         os.replace(record, _record(self.target))
         self.installed = True
+        _prune(self.target.parent, CACHE_BYTES)
         return True
 
     def end(self) -> None:
@@ -221,6 +226,30 @@ def _intact(library: Path) -> bool:
     except (OSError, ValueError):
         return False
     return len(data) == int(size) and hashlib.sha256(data).hexdigest() == digest
+
+
+def _used(library: Path) -> None:
+    """Mark the library used now (its time of last use, by which the cache is pruned)."""
+    with contextlib.suppress(OSError):
+        os.utime(library)
+
+
+def _prune(directory: Path, limit: float) -> None:
+    """Remove the least recently used libraries (and their records) beyond `limit` bytes in all.
+    A process that has found one removed here before loading it falls back to the interpreter
+    and compiles it again (a library that does not load), with the same results."""
+    libraries = []
+    for library in directory.glob("*.so"):
+        with contextlib.suppress(OSError):
+            status = library.stat()
+            libraries.append((status.st_mtime, status.st_size, library))
+    total = 0
+    for _, size, library in sorted(libraries, key=lambda entry: entry[0], reverse=True):
+        total += size
+        if total > limit:
+            for stale in (library, _record(library)):
+                with contextlib.suppress(OSError):
+                    stale.unlink()
 
 
 def _key(functions: Sequence[ca.Function], version: bytes) -> str:
