@@ -158,3 +158,22 @@ def test_newton_follows_an_intervals_edge_out_to_the_local_minimum_beyond_it(k):
     boxed = SizingProblem(study, newton=False).solve(MASS, box={"R": (0.99 * R, 1.01 * R)})
     assert boxed.success and boxed.f == pytest.approx(whole.f, rel=1e-8)
     assert problem.value(boxed.z, "R") == pytest.approx(R, rel=1e-6)
+
+
+@pytest.mark.parametrize("upper, expected", [(3.0, [2.0, 1.0]), (np.inf, [2.0, 1.0]), (1.5, [1.5, 1.0]),
+                                             (1.0, [1.0, 1.0])])
+def test_following_a_widening_bound_ends_at_the_analytic_minimum(upper, expected):
+    """min (x0 - 2)^2 + (x1 - 1)^2, x0 + x1 <= 10, from its solution with x0 <= 1 (held there,
+    multiplier 2) to x0 <= `upper`: the minimum beyond the old bound (2, 1) where the new one
+    allows it, else on it; a bound that becomes infinite (its multiplier dropped with it), or
+    none that moves, as well."""
+    import casadi as ca
+
+    from trenchopt.sizing.kkt import ActiveSetNewton
+
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 1)
+    newton = ActiveSetNewton({"x": x, "p": p, "f": (x[0] - 2) ** 2 + (x[1] - 1) ** 2, "g": x[0] + x[1]})
+    lower = np.array([-5.0, -5.0])
+    found = newton.follow(np.array([1.0, 1.0]), np.zeros(1), np.array([2.0, 0.0]), lower, np.array([1.0, 5.0]),
+                          lower, np.array([upper, 5.0]), np.array([-np.inf]), np.array([10.0]), np.zeros(1))
+    assert found is not None and np.allclose(found.z, expected, rtol=0, atol=1e-12)

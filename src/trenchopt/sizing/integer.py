@@ -538,14 +538,15 @@ def _off_region_edge(solve, problem: SizingProblem, sol: NLPSolution, region: tu
     own bound, is already a KKT point on the whole range, and is kept as it is.
 
     Newton follows the edge as it widens to the whole range (``ActiveSetNewton.follow``: R stays
-    on it while its multiplier keeps its sign, and leaves it at the local minimum beyond), and
-    Ipopt, where that does not verify, starts without the edge's multiplier. Newton at once on
+    on it while its multiplier keeps its sign, and leaves it at the local minimum beyond); where
+    that does not verify, Ipopt solves from the point (its multipliers only where Ipopt is
+    warm-started: a sliver's solve, or with Newton off; without the edge's). Newton at once on
     the whole range takes R's bound as still active and holds R on the study's own bound, and
     goes from there to another basin (R 0.239 -> 0.171 m at a point of the front with m and n
     fixed, 27,641 kg kept against the optimum's 27,521 kg at R 0.216 m, which the re-solve now
     finds). Each root of a continuous search held on an edge is solved so; from its point alone
     on the whole range, Newton left 159 Ipopt solves to the 50-point reference front with m, n
-    fixed, following the edge 35 (33 without these re-solves)."""
+    fixed, following the edge 33 (as many as without these re-solves)."""
     j = problem.index("R")
     R = problem.value(sol.z, "R")
     var = problem.study.variables["R"]

@@ -106,30 +106,37 @@ class ActiveSetNewton:
 
     def follow(self, z0, lam_g0, lam_x0, lbx0, ubx0, lbx, ubx, lbg, ubg, p) -> NewtonResult | None:
         """`solve` for the variable bounds (lbx, ubx), along a path from (lbx0, ubx0), the
-        bounds under which (z0, lam_g0, lam_x0) is the solution: the bounds that differ move
-        in steps (the first half the way, each next one twice the last that verified, halved
-        after a failure, down to MIN_STEP), each step solved from the one before. A point held
-        on a bound that widens follows it while its multiplier keeps its sign, and leaves it
-        where the sign turns (a local minimum beyond the old bound), which Newton from the
-        start, at once on the wide bounds, does not reach. None where a step below MIN_STEP
-        fails or MAX_STEPS are spent (then solve with Ipopt)."""
+        bounds under which (z0, lam_g0, lam_x0) is the solution: the finite bounds that differ
+        move in steps (the first half the way, each next one twice the last that verified,
+        halved after a failure), each step solved from the one before; a bound that is or
+        becomes infinite takes its target at once (a bound gone: its multiplier too). A point held on a bound that widens follows
+        it while its multiplier keeps its sign, and leaves it where the sign turns (a local
+        minimum beyond the old bound), which Newton from the start, at once on the wide bounds,
+        does not reach. None where a step of MIN_STEP fails or MAX_STEPS are spent (then solve
+        with Ipopt). Its iterations are those of the steps that verified."""
         t0 = time.perf_counter()
         if len(lam_g0) != self.m or len(lam_x0) != self.n or len(p) != self._n_p:
             return None
         z, lam_g, lam_x, lbx0, ubx0, lbx, ubx, lbg, ubg = (
             np.ascontiguousarray(a, dtype=float) for a in (z0, lam_g0, lam_x0, lbx0, ubx0, lbx, ubx, lbg, ubg))
-        moved = np.flatnonzero((lbx0 != lbx) | (ubx0 != ubx))
+        lower = np.flatnonzero((lbx0 != lbx) & np.isfinite(lbx0) & np.isfinite(lbx))
+        upper = np.flatnonzero((ubx0 != ubx) & np.isfinite(ubx0) & np.isfinite(ubx))
+        lam_x = np.where(((ubx0 != ubx) & ~np.isfinite(ubx) & (lam_x > 0))
+                         | ((lbx0 != lbx) & ~np.isfinite(lbx) & (lam_x < 0)), 0.0, lam_x)  # a bound gone
+        if not (len(lower) or len(upper)):
+            return self._solve(z, lam_g, lam_x, lbx, ubx, lbg, ubg, p, t0)
         t, step, iterations = 0.0, 0.5, 0
         for _ in range(MAX_STEPS):
             s = min(1.0, t + step)
-            lo, hi = lbx0.copy(), ubx0.copy()
-            lo[moved] += s * (lbx[moved] - lbx0[moved])
-            hi[moved] += s * (ubx[moved] - ubx0[moved])
+            step = s - t  # the step taken (halved below on a failure)
+            lo, hi = lbx.copy(), ubx.copy()
+            lo[lower] = lbx0[lower] + s * (lbx[lower] - lbx0[lower])
+            hi[upper] = ubx0[upper] + s * (ubx[upper] - ubx0[upper])
             found = self._solve(z, lam_g, lam_x, lo, hi, lbg, ubg, p, t0)
             if found is None:
-                step *= 0.5
-                if step < MIN_STEP:
+                if step <= MIN_STEP:
                     return None
+                step *= 0.5
                 continue
             t, step, iterations = s, 2.0 * step, iterations + found.iterations
             if t == 1.0:

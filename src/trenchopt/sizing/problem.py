@@ -433,14 +433,17 @@ class SizingProblem:
         for name, (lo, hi) in (box or {}).items():
             i = self.index(name)
             lbz[i], ubz[i] = lo / self.scale[i], hi / self.scale[i]
-        p = self.p0 if params is None else params
+        self._tie_bounds(lbz, ubz, self.p0 if params is None else params)
+        return lbz, ubz
+
+    def _tie_bounds(self, lbz: np.ndarray, ubz: np.ndarray, p: np.ndarray) -> None:
+        """In place: each context's exit angle bounded below by what its d and R bounds admit."""
         n_base = len(self.param_names) // len(self.contexts)
         for ci in range(len(self.contexts)):
             d_lo = self._bound_of("d", ci, lbz, p[ci * n_base:(ci + 1) * n_base])
             R_hi = self._bound_of("R", ci, ubz, p[ci * n_base:(ci + 1) * n_base])
             j = self._tie_columns[ci]
             lbz[j] = float(kin.exit_angle(min(d_lo / R_hi, 2.0))) / self.scale[j]
-        return lbz, ubz
 
     def _bound_of(self, name: str, ci: int, scaled_bound: np.ndarray, values: np.ndarray) -> float:
         """The SI bound (in `scaled_bound`) of `name` in context `ci`: of its own copy, of the shared
@@ -532,6 +535,7 @@ class SizingProblem:
             j, lo, hi, multiplier = start.held
             lbz0, ubz0, lam_x = lbz.copy(), ubz.copy(), start.lam_x.copy()
             lbz0[j], ubz0[j], lam_x[j] = max(lbz[j], lo), min(ubz[j], hi), multiplier
+            self._tie_bounds(lbz0, ubz0, p)  # the bounds under which the start is the solution
             kkt = self._kkt().follow(start.z[: self.n_vars], start.lam_g, lam_x, lbz0, ubz0, lbz, ubz, lbg, ubg, p)
         check_interrupted()  # CasADi's function calls swallow a Ctrl-C too
         if kkt is None:
