@@ -109,11 +109,12 @@ class ActiveSetNewton:
         bounds under which (z0, lam_g0, lam_x0) is the solution: the finite bounds that differ
         move in steps (the first half the way, each next one twice the last that verified,
         halved after a failure), each step solved from the one before; a bound that is or
-        becomes infinite takes its target at once (a bound gone: its multiplier too). A point held on a bound that widens follows
-        it while its multiplier keeps its sign, and leaves it where the sign turns (a local
-        minimum beyond the old bound), which Newton from the start, at once on the wide bounds,
-        does not reach. None where a step of MIN_STEP fails or MAX_STEPS are spent (then solve
-        with Ipopt). Its iterations are those of the steps that verified."""
+        becomes infinite takes its target at once (a bound gone: its multiplier too). A point
+        held on a bound that widens follows it while its multiplier keeps its sign, and leaves
+        it where the sign turns (a local minimum beyond the old bound), which Newton from the
+        start, at once on the wide bounds, does not reach. None where a step of MIN_STEP fails
+        or MAX_STEPS are spent (then solve with Ipopt). Its iterations are those of the steps
+        that verified."""
         t0 = time.perf_counter()
         if len(lam_g0) != self.m or len(lam_x0) != self.n or len(p) != self._n_p:
             return None
