@@ -66,9 +66,9 @@ def test_every_function_equals_the_interpreters_to_the_bit(cache):
 def test_a_front_is_the_interpreted_front_wherever_the_libraries_come_in(cache, monkeypatch):
     """The production front of the reference study, 12 points with exact integers, interpreted;
     compiled from its start (the cache holding its libraries); and switching to them in the
-    middle of its sweep (their build taken as ready only from the 250th solver or Newton call on, of about 480, as a compile
-    in the background is): every point's design, objective values, multipliers and solver
-    account (solves, iterations, statuses) the same."""
+    middle of its sweep (their build taken as ready only from the 250th solver or Newton call
+    on, of about 480, as a compile in the background is): every point's design, objective
+    values, multipliers and solver account (solves, iterations, statuses) the same."""
     study = reference_front(("mass", "-vdot"))
     objectives = ("mass", "-vdot")
     ties = tuple(o for o in study.objective if o not in objectives)

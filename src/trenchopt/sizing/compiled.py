@@ -4,9 +4,10 @@ CasADi evaluates an SX function by interpreting its expression graph. On the ref
 evaluation of the model's derivatives for Newton's method takes 17 us so, 1.0 us compiled; the
 callbacks of a cold Ipopt solve 0.43 ms, 0.09 ms compiled (the README, "Benchmarks"). Here CasADi
 writes the C source of a problem's functions, and the system's compiler ($CC, else cc) builds it
-into a shared library: two compiles side by side, about 1.7 s of CPU, at the lowest priority. The library is kept in a cache keyed by
-the hash of its functions' expression graphs ($TRENCHOPT_CACHE, else $XDG_CACHE_HOME/trenchopt,
-else ~/.cache/trenchopt): a later process sizing the same study loads it in milliseconds. The
+into a shared library: two compiles side by side, about 1.7 s of CPU, at the lowest priority.
+The library is kept in a cache keyed by the hash of its functions' expression graphs
+($TRENCHOPT_CACHE, else $XDG_CACHE_HOME/trenchopt, else ~/.cache/trenchopt): a later process
+sizing the same study loads it in milliseconds. The
 graphs hold the scales of the study's variables, rows and objectives, which its bounds and
 limits set: a study whose bounds or limits change is a new key, compiled afresh. The cache keeps
 the most recently used libraries (found or compiled) up to CACHE_BYTES.
@@ -167,8 +168,8 @@ class _Compile:
         # at the lowest priority (the solves it runs beside keep their core), in a process group
         # of its own, ended here with all its passes (end): not by a Ctrl-C at the terminal,
         # which reaches the run, as with the pool's workers
-        self.process = subprocess.Popen([*_NICE, *self.compiler, *FLAGS, str(self.source), "-o", str(self.partial), "-lm"],
-                                        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+        command = [*_NICE, *self.compiler, *FLAGS, str(self.source), "-o", str(self.partial), "-lm"]
+        self.process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                         stderr=subprocess.DEVNULL, env={**os.environ, "TMPDIR": str(self.scratch)},
                                         process_group=0)
 

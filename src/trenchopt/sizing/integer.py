@@ -547,17 +547,14 @@ def _off_region_edge(solve, problem: SizingProblem, sol: NLPSolution, region: tu
     finds). Each root of a continuous search held on an edge is solved so; from its point alone
     on the whole range, Newton left 159 Ipopt solves to the 50-point reference front with m, n
     fixed, following the edge 33 (as many as without these re-solves)."""
-    j = problem.index("R")
     R = problem.value(sol.z, "R")
     var = problem.study.variables["R"]
     on_lower = R <= region[0] * (1 + EDGE) and region[0] > var.lower
     on_upper = R >= region[1] * (1 - EDGE) and region[1] < var.upper
     if not (on_lower or on_upper):
         return sol
-    lam_x = sol.lam_x.copy()
-    lam_x[j] = 0.0
-    held = (j, problem.scaled("R", region[0]), problem.scaled("R", region[1]), sol.lam_x[j])
-    whole = solve(replace(sol, lam_x=lam_x, held=held), **kw)
+    held = (problem.index("R"), problem.scaled("R", region[0]), problem.scaled("R", region[1]))
+    whole = solve(replace(sol, held=held), **kw)
     return whole if whole.success and whole.f <= sol.f + _tie(sol.f) else sol
 
 

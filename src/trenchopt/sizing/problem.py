@@ -109,8 +109,9 @@ class NLPSolution:
     # (never along a front)
     roots: dict | None = field(default=None, repr=False)
     # a start held on an edge of an interval of one variable that a re-solve widens (integer.
-    # _off_region_edge): (its column, the interval's scaled lo and hi, that bound's multiplier);
-    # Newton follows the widening edge from it (ActiveSetNewton.follow)
+    # _off_region_edge): (its column, the interval's scaled lo and hi); its multipliers are the
+    # held problem's. Newton follows the widening edge from it (ActiveSetNewton.follow); Ipopt,
+    # warm-started, without that bound's multiplier (the bound is gone)
     held: tuple | None = field(default=None, repr=False)
 
 
@@ -498,7 +499,11 @@ class SizingProblem:
             # multipliers; a sliver keeps the warm start: 1.8 times slower without it)
             warm = False
         if warm:
-            args.update(lam_g0=start.lam_g, lam_x0=start.lam_x)
+            lam_x0 = start.lam_x
+            if start.held is not None:
+                lam_x0 = lam_x0.copy()
+                lam_x0[start.held[0]] = 0.0
+            args.update(lam_g0=start.lam_g, lam_x0=lam_x0)
         solver = self._solver(warm, is_elastic, max_iter)
         sol, stats = call_solver(solver, args)  # Ctrl-C stops here; CasADi's messages go into stats
         result = NLPSolution(z=sol["x"], lam_g=sol["lam_g"], lam_x=sol["lam_x"], f=float(sol["f"][0]),
@@ -532,11 +537,12 @@ class SizingProblem:
         if start.held is None:
             kkt = self._kkt().solve(start.z[: self.n_vars], start.lam_g, start.lam_x, lbz, ubz, lbg, ubg, p)
         else:
-            j, lo, hi, multiplier = start.held
-            lbz0, ubz0, lam_x = lbz.copy(), ubz.copy(), start.lam_x.copy()
-            lbz0[j], ubz0[j], lam_x[j] = max(lbz[j], lo), min(ubz[j], hi), multiplier
+            j, lo, hi = start.held
+            lbz0, ubz0 = lbz.copy(), ubz.copy()
+            lbz0[j], ubz0[j] = max(lbz[j], lo), min(ubz[j], hi)
             self._tie_bounds(lbz0, ubz0, p)  # the bounds under which the start is the solution
-            kkt = self._kkt().follow(start.z[: self.n_vars], start.lam_g, lam_x, lbz0, ubz0, lbz, ubz, lbg, ubg, p)
+            kkt = self._kkt().follow(start.z[: self.n_vars], start.lam_g, start.lam_x, lbz0, ubz0,
+                                     lbz, ubz, lbg, ubg, p)
         check_interrupted()  # CasADi's function calls swallow a Ctrl-C too
         if kkt is None:
             return None
