@@ -177,3 +177,34 @@ def test_following_a_widening_bound_ends_at_the_analytic_minimum(upper, expected
     found = newton.follow(np.array([1.0, 1.0]), np.zeros(1), np.array([2.0, 0.0]), lower, np.array([1.0, 5.0]),
                           lower, np.array([upper, 5.0]), np.array([-np.inf]), np.array([10.0]), np.zeros(1))
     assert found is not None and np.allclose(found.z, expected, rtol=0, atol=1e-12)
+
+
+def test_an_interrupt_inside_an_evaluation_leaves_the_compiled_re_solve_and_the_next_one_solves(capfd):
+    """The compiled re-solve evaluates the model through a C callback, which no exception can
+    pass: a KeyboardInterrupt raised in the model's evaluation (CasADi's call) ends the solve
+    with that KeyboardInterrupt, prints nothing (no 'Exception ignored' traceback of ctypes),
+    and the next solve starts afresh and reaches the analytic minimum (1, 0) of
+    min (x0 - 2)^2 + (x1 - 1)^2, x0 + x1 <= 1."""
+    import casadi as ca
+
+    from trenchopt.sizing.kkt import ActiveSetNewton
+
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 1)
+    newton = ActiveSetNewton({"x": x, "p": p, "f": (x[0] - 2) ** 2 + (x[1] - 1) ** 2, "g": x[0] + x[1]})
+    evaluate, calls = newton._call, []
+
+    def interrupted():
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        evaluate()
+    newton._call = interrupted
+    args = (np.zeros(2), np.zeros(1), np.zeros(2), np.full(2, -5.0), np.full(2, 5.0), np.array([-np.inf]),
+            np.array([1.0]), np.zeros(1))
+    with pytest.raises(KeyboardInterrupt):
+        newton.solve(*args)
+    assert len(calls) == 2
+    found = newton.solve(*args)
+    assert found is not None and np.allclose(found.z, [1.0, 0.0], rtol=0, atol=1e-12)
+    captured = capfd.readouterr()
+    assert captured.out == "" and captured.err == ""

@@ -17,12 +17,12 @@ sign drops its row: a few such changes are tried (a primal-dual active-set metho
 they do not settle, or Newton does not converge, the caller falls back to Ipopt. Newton never
 decides that a problem is infeasible: only Ipopt does.
 
-Here is the method's loop: the model's derivatives are evaluated by CasADi, each numerical step
-between two evaluations (the active sets, the Newton step, the checks) is one call of a kernel
-compiled by numba (kkt_kernels.py).
+The method is compiled by numba (kkt_kernels.solve), one call a re-solve; it calls back into
+CasADi's function (interpreted, or compiled: compiled.py) for each evaluation of the model.
 """
 from __future__ import annotations
 
+import ctypes
 import time
 from dataclasses import dataclass
 
@@ -77,25 +77,43 @@ class ActiveSetNewton:
         self._buffer.set_arg(0, memoryview(self._in))
         for i, array in enumerate(self._out):
             self._buffer.set_res(i, memoryview(array.reshape(-1)))
-        self._last = None  # the last evaluation's (f, g, J, grad, H), for the inputs in self._in
+        self._valid = np.zeros(1, np.int64)  # the arrays hold the evaluation at self._in
+        self._callback = kernels.CALLBACK(self._evaluate_parts)  # the compiled solve calls it back
+        self._address = ctypes.cast(self._callback, ctypes.c_void_p).value
+        self._error: BaseException | None = None
+
+    def _evaluate_parts(self) -> int:
+        """Evaluate the KKT parts at self._in into the output arrays: 0, or 1 with the exception
+        kept (a Ctrl-C, say), raised again once the compiled solve has returned (an exception
+        cannot pass through it)."""
+        try:
+            t0 = time.perf_counter()
+            self._call()
+            self.eval_time += time.perf_counter() - t0  # the model's own cost (a benchmark reads it)
+            return 0
+        except BaseException as error:  # noqa: BLE001 - raised again by _solve
+            self._error = error
+            return 1
 
     def evaluate(self, z, p, lam):
-        """f, g, J, grad f and the Hessian of the Lagrangian at (z, p, lam); the last evaluation
-        again where its inputs are the same (a Newton run that starts where the one before
-        ended, with no multiplier changed). The function is pure: the memory changes no result."""
-        if kernels.stage(self._in, z, p, lam) and self._last is not None:
-            return self._last
-        self._last = None  # until this evaluation has succeeded (a Ctrl-C inside it, say)
-        t0 = time.perf_counter()
-        self._call()
-        self.eval_time += time.perf_counter() - t0  # the model's own cost (a benchmark reads it)
+        """f, g, J, grad f and the Hessian of the Lagrangian at (z, p, lam), copies. The
+        function is pure: the last evaluation, kept where its inputs are the same, changes no
+        result."""
+        if not (kernels.stage(self._in, z, p, lam) and self._valid[0]):
+            self._valid[0] = 0
+            if self._evaluate_parts():
+                self._raise()
+            self._valid[0] = 1
         f, g, J, grad, H = self._out
-        self._last = float(f[0]), g.copy(), J.copy(), grad.copy(), H.copy()
-        return self._last
+        return float(f[0]), g.copy(), J.copy(), grad.copy(), H.copy()
+
+    def _raise(self):
+        error, self._error = self._error, None
+        raise error
 
     def solve(self, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p) -> NewtonResult | None:
         """The verified KKT point near (z0, lam_g0, lam_x0) for these bounds and parameters, or
-        None (then solve with Ipopt). The numerical steps are compiled (kkt_kernels.py)."""
+        None (then solve with Ipopt). The method is compiled (kkt_kernels.solve)."""
         t0 = time.perf_counter()
         n, m = self.n, self.m
         if len(lam_g0) != m or len(lam_x0) != n or len(p) != self._n_p:
@@ -148,59 +166,15 @@ class ActiveSetNewton:
 
     def _solve(self, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, t0) -> NewtonResult | None:
         """`solve` on arrays already checked and converted; t0: when the solve began."""
-        z, rows, bounds, lam = kernels.start_sets(z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg)
-        iterations = 0
-        J = self.evaluate(z, p, lam)[2]
-        for _ in range(MAX_CHANGES + 1):
-            kernels.independent(J, lam, lam_x0, rows, bounds, lbg, ubg, lbx, ubx)  # J of the current point
-            kernels.hold(z, lam, rows, bounds, lbx, ubx)
-            state = self._newton(z, lam, rows, bounds, lbg, ubg, p)
-            if state is None:
-                return None
-            z, lam, f, g, J, grad, H, its = state
-            iterations += its
-            lam_x = kernels.bound_multipliers(grad, J, lam, bounds)
-            kind, index, side = kernels.violation(z, lam, lam_x, g, rows, bounds, lbx, ubx, lbg, ubg)
-            if kind == kernels.INVALID:
-                return None
-            if kind == kernels.NONE:
-                if not kernels.is_minimum(H, J, rows, bounds):
-                    return None
-                return NewtonResult(z, lam, lam_x, f, iterations, time.perf_counter() - t0)
-            if side != 0:  # a constraint to add: if it depends on the active ones, one must go
-                found, drop_kind, drop = kernels.blocking(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx,
-                                                          kind, index, side)
-                if found < 0:
-                    return None
-                if found > 0:
-                    if drop_kind == kernels.ROW:
-                        rows[drop], lam[drop] = 0, 0.0
-                    else:
-                        bounds[drop] = 0
-            if kind == kernels.ROW:
-                rows[index] = side
-                if side == 0:
-                    lam[index] = 0.0
-            else:
-                bounds[index] = side
-        return None
-
-    def _newton(self, z, lam, rows, bounds, lbg, ubg, p):
-        """Newton's method on the KKT system of this active set from (z, lam): the point where
-        it holds with its evaluation and iterations, or None."""
-        free = bounds == 0
-        z, lam = z.copy(), lam.copy()  # moved in place by the steps
-        previous = np.inf
-        for its in range(kernels.MAX_NEWTON + 1):
-            f, g, J, grad, H = self.evaluate(z, p, lam)
-            if its == 0:
-                act, target, step_vars = kernels.newton_setup(free, rows, lbg, ubg, J, grad, H)
-            done, previous = kernels.newton_step(z, lam, g, J, grad, H, act, target, step_vars, free, its, previous)
-            if done == kernels.CONVERGED:
-                return z, lam, f, g, J, grad, H, its
-            if done == kernels.FAILED:
-                return None
-        return None
+        f, g, J, grad, H = self._out
+        found, z, lam_g, lam_x, value, iterations = kernels.solve(
+            self._address, self._in, self._valid, f, g, J, grad, H, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg,
+            np.ascontiguousarray(p, dtype=float), MAX_CHANGES)
+        if found == kernels.EVALUATION_FAILED and self._error is not None:
+            self._raise()
+        if found != kernels.FOUND:
+            return None
+        return NewtonResult(z, lam_g, lam_x, value, iterations, time.perf_counter() - t0)
 
 
 def meets_first_order(grad, J, z, g, lbx, ubx, lbg, ubg, active: float = 1e-7, tol: float = 1e-9) -> bool:

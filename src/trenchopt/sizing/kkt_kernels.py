@@ -6,6 +6,12 @@ per-call overhead (about 200 calls a re-solve, 1-2 us each, against 15 us for on
 of the model). Here each step is one compiled call. The model itself is evaluated by CasADi
 between these calls (kkt.py).
 
+The whole re-solve (``solve``: the active-set changes around Newton's iterations) is one
+compiled call too: it evaluates the model by calling back the C function at an address, which
+writes the evaluation into arrays the call was given (kkt.py's ctypes callback around CasADi's
+function, interpreted or compiled), so that none of numba's per-call costs (some 5 us a call
+with a dozen array arguments) come between the steps.
+
 The conventions are kkt.py's: an active set is a vector of +1 (at the upper bound), -1 (at
 the lower one) and 0 (inactive), over the rows (``rows``) and over the variables' bounds
 (``bounds``); a change of the active set is (kind, index, side) with kind ROW or BOUND, and
@@ -14,18 +20,112 @@ cache), so that a later process loads it in a fraction of a second.
 """
 from __future__ import annotations
 
+import ctypes
 import signal
 import threading
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 TOL = 1e-10  # stationarity and active rows (scaled), as Ipopt's tol
 ACTIVE = 1e-6  # |multiplier| above this (relative to the largest): the row of a start is active
 SIGN_TOL = 1e-9  # a multiplier this far on the wrong side is still zero
 MAX_NEWTON = 8
 NONE, ROW, BOUND, INVALID = -1, 0, 1, -2
-CONVERGED, STEPPED, FAILED = 1, 0, -1
+CONVERGED, STEPPED, FAILED, ERROR = 1, 0, -1, -2  # of Newton's steps; ERROR: an evaluation failed
+FOUND, NOT_FOUND, EVALUATION_FAILED = 1, 0, -1  # of solve: verified, not (then Ipopt), an error
+
+
+@intrinsic
+def _call(typingctx, address):
+    """Call the C function ``int f(void)`` at `address` (an integer): its result."""
+    if not isinstance(address, types.Integer):
+        return None
+
+    def codegen(context, builder, signature, args):
+        function = ir.FunctionType(ir.IntType(32), [])
+        return builder.call(builder.inttoptr(args[0], function.as_pointer()), [])
+    return types.int32(address), codegen
+
+
+@njit(cache=True)
+def evaluate(address, inputs, valid, z, p, lam) -> bool:
+    """The model evaluated at (z, p, lam) into the arrays of the function at `address` (its
+    inputs `inputs`): False where the evaluation failed. The last evaluation stands where its
+    inputs were these and it succeeded (valid[0])."""
+    if stage(inputs, z, p, lam) and valid[0]:
+        return True
+    valid[0] = 0
+    if _call(address) != 0:
+        return False
+    valid[0] = 1
+    return True
+
+
+@njit(cache=True)
+def solve(address, inputs, valid, f, g, J, grad, H, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, max_changes):
+    """The verified KKT point near (z0, lam_g0, lam_x0) for these bounds and parameters, by
+    Newton on an active set and up to `max_changes` changes of it (kkt.py's method): (FOUND,
+    z, lam_g, lam_x, f, iterations), or NOT_FOUND or EVALUATION_FAILED first. The function at
+    `address` evaluates f, g, J, grad and H into the arrays given (evaluate)."""
+    z, rows, bounds, lam = start_sets(z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg)
+    lam_x = np.zeros(len(lam_x0))
+    iterations = 0
+    if not evaluate(address, inputs, valid, z, p, lam):
+        return EVALUATION_FAILED, z, lam, lam_x, 0.0, iterations
+    for _ in range(max_changes + 1):
+        independent(J, lam, lam_x0, rows, bounds, lbg, ubg, lbx, ubx)  # J of the current point
+        hold(z, lam, rows, bounds, lbx, ubx)
+        done, z, lam, its = _newton(address, inputs, valid, g, J, grad, H, z, lam, rows, bounds, lbg, ubg, p)
+        if done != CONVERGED:
+            return (EVALUATION_FAILED if done == ERROR else NOT_FOUND), z, lam, lam_x, 0.0, iterations
+        iterations += its
+        lam_x = bound_multipliers(grad, J, lam, bounds)
+        kind, index, side = violation(z, lam, lam_x, g, rows, bounds, lbx, ubx, lbg, ubg)
+        if kind == INVALID:
+            return NOT_FOUND, z, lam, lam_x, 0.0, iterations
+        if kind == NONE:
+            if not is_minimum(H, J, rows, bounds):
+                return NOT_FOUND, z, lam, lam_x, 0.0, iterations
+            return FOUND, z, lam, lam_x, f[0], iterations
+        if side != 0:  # a constraint to add: if it depends on the active ones, one must go
+            found, drop_kind, drop = blocking(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx, kind, index, side)
+            if found < 0:
+                return NOT_FOUND, z, lam, lam_x, 0.0, iterations
+            if found > 0:
+                if drop_kind == ROW:
+                    rows[drop], lam[drop] = 0, 0.0
+                else:
+                    bounds[drop] = 0
+        if kind == ROW:
+            rows[index] = side
+            if side == 0:
+                lam[index] = 0.0
+        else:
+            bounds[index] = side
+    return NOT_FOUND, z, lam, lam_x, 0.0, iterations
+
+
+@njit(cache=True)
+def _newton(address, inputs, valid, g, J, grad, H, z, lam, rows, bounds, lbg, ubg, p):
+    """Newton's method on the KKT system of this active set from (z, lam): (CONVERGED, z, lam,
+    iterations) with the evaluation at that point in the arrays, (FAILED, ...), or (ERROR, ...)
+    where an evaluation failed."""
+    free = bounds == 0
+    z, lam = z.copy(), lam.copy()  # moved in place by the steps
+    if not evaluate(address, inputs, valid, z, p, lam):
+        return ERROR, z, lam, 0
+    act, target, step_vars = newton_setup(free, rows, lbg, ubg, J, grad, H)
+    previous = np.inf
+    for its in range(MAX_NEWTON + 1):
+        if its > 0 and not evaluate(address, inputs, valid, z, p, lam):
+            return ERROR, z, lam, its
+        done, previous = newton_step(z, lam, g, J, grad, H, act, target, step_vars, free, its, previous)
+        if done != STEPPED:
+            return done, z, lam, its
+    return FAILED, z, lam, MAX_NEWTON
 
 
 @njit(cache=True)
@@ -413,20 +513,26 @@ _loaded = False
 
 
 def precompile() -> None:
-    """Compile every kernel for the argument types kkt.py passes (and so fill numba's cache):
-    `make install` runs it, so that no first sizing waits about 20 s for the compiler."""
-    f, i, b = np.float64, np.int64, np.bool_
-    z, lam, lam_x = np.array([0.5, 0.5]), np.array([1.0]), np.zeros(2)
-    lbx, ubx, lbg, ubg = np.zeros(2), np.ones(2), np.array([-np.inf]), np.array([0.0])
-    J, H, grad, g = np.array([[1.0, 1.0]]), np.eye(2), np.array([1.0, 1.0]), np.array([0.0])
-    rows, bounds, free = np.array([1], i), np.zeros(2, i), np.ones(2, b)
-    z, rows, bounds, lam = start_sets(z, lam, lam_x, lbx, ubx, lbg, ubg)
-    stage(np.zeros(5), z, np.zeros(2, f), lam)
-    independent(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx)
-    hold(z, lam, rows, bounds, lbx, ubx)
-    act, target, step_vars = newton_setup(free, rows, lbg, ubg, J, grad, H)
-    newton_step(z, lam, g, J, grad, H, act, target, step_vars, free, 0, np.inf)
-    lam_x = bound_multipliers(grad, J, lam, bounds)
-    violation(z, lam, lam_x, g, rows, bounds, lbx, ubx, lbg, ubg)
-    blocking(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx, ROW, 0, 1)
-    is_minimum(H, J, rows, bounds)
+    """Compile the kernels for the argument types kkt.py passes (and so fill numba's cache), on
+    a problem of two variables and one row: `make install` runs it, so that no first sizing
+    waits about 20 s for the compiler."""
+    inputs, valid = np.zeros(5), np.zeros(1, np.int64)  # z (2), p (2), lam (1)
+    f, g, J, grad, H = np.zeros(1), np.zeros(1), np.zeros((1, 2)), np.zeros(2), np.zeros((2, 2))
+
+    def parts() -> int:  # min (z0 - p0)^2 + (z1 - p1)^2 s.t. z0 + z1 <= 1
+        z, p = inputs[:2], inputs[2:4]
+        f[0] = np.sum((z - p) ** 2)
+        g[0], J[0], grad[:] = z.sum(), 1.0, 2.0 * (z - p)
+        H[:] = 2.0 * np.eye(2)
+        return 0
+    callback = CALLBACK(parts)
+    address = ctypes.cast(callback, ctypes.c_void_p).value
+    stage(inputs, np.zeros(2), np.zeros(2), np.zeros(1))
+    lbx, ubx, lbg, ubg = np.full(2, -10.0), np.full(2, 10.0), np.array([-np.inf]), np.array([1.0])
+    found = solve(address, inputs, valid, f, g, J, grad, H, np.zeros(2), np.zeros(1), np.zeros(2),
+                  lbx, ubx, lbg, ubg, np.array([2.0, 1.0]), 4)
+    if found[0] != FOUND or not np.allclose(found[1], [1.0, 0.0]):  # a broken build
+        raise RuntimeError(f"the compiled Newton re-solve failed its check: {found}")
+
+
+CALLBACK = ctypes.CFUNCTYPE(ctypes.c_int)  # the model's evaluation, as ``solve`` calls it
