@@ -588,8 +588,10 @@ def _same_basin(problem: SizingProblem, a: NLPSolution, b: NLPSolution) -> bool:
     differ where the objective is flat (T_act above what the drive needs, X1): along the exact
     reference front 17 pairs of roots differed only there, and their trees were searched twice
     (127 -> 93 nodes; the front unchanged, its T_act to 3e-11)."""
+    if abs(a.f - b.f) > _tie(a.f):
+        return False
     columns = [problem.index(k) for k in ("R", *integer_names(problem)) if k in problem.var_names]
-    return abs(a.f - b.f) <= _tie(a.f) and bool(np.allclose(a.z[columns], b.z[columns], rtol=1e-5, atol=1e-7))
+    return bool(np.allclose(a.z[columns], b.z[columns], rtol=1e-5, atol=1e-7))
 
 
 def _tie(best: float) -> float:

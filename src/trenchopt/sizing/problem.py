@@ -24,6 +24,7 @@ minimised) is a second NLP, built on first use, so that ordinary solves carry no
 from __future__ import annotations
 
 import copy
+import functools
 import json
 import math
 import threading
@@ -158,6 +159,9 @@ class SizingProblem:
         self.lbz = np.array(lower) / self.scale
         self.ubz = np.array(upper) / self.scale
         self.p0 = np.concatenate([self._context_values(c) for c in self.contexts])
+        # each context's exit-angle column, and where its d and R bounds are (_tie_bounds)
+        self._tie_sources = [(self._tie_columns[ci], self._source_of("d", ci), self._source_of("R", ci))
+                             for ci in range(len(self.contexts))]
         self.n_vars = len(self._columns)
 
         z = ca.SX.sym("z", self.n_vars)
@@ -439,21 +443,19 @@ class SizingProblem:
 
     def _tie_bounds(self, lbz: np.ndarray, ubz: np.ndarray, p: np.ndarray) -> None:
         """In place: each context's exit angle bounded below by what its d and R bounds admit."""
-        n_base = len(self.param_names) // len(self.contexts)
-        for ci in range(len(self.contexts)):
-            d_lo = self._bound_of("d", ci, lbz, p[ci * n_base:(ci + 1) * n_base])
-            R_hi = self._bound_of("R", ci, ubz, p[ci * n_base:(ci + 1) * n_base])
-            j = self._tie_columns[ci]
-            lbz[j] = float(kin.exit_angle(min(d_lo / R_hi, 2.0))) / self.scale[j]
+        for j, (d_column, d_param), (R_column, R_param) in self._tie_sources:
+            d_lo = lbz[d_column] * self.scale[d_column] if d_column is not None else p[d_param]
+            R_hi = ubz[R_column] * self.scale[R_column] if R_column is not None else p[R_param]
+            lbz[j] = _exit_angle(min(float(d_lo) / float(R_hi), 2.0)) / self.scale[j]
 
-    def _bound_of(self, name: str, ci: int, scaled_bound: np.ndarray, values: np.ndarray) -> float:
-        """The SI bound (in `scaled_bound`) of `name` in context `ci`: of its own copy, of the shared
-        variable, or its value where it is a parameter."""
+    def _source_of(self, name: str, ci: int) -> tuple[int | None, int | None]:
+        """Where the bound of `name` in context `ci` is: (its column, None) for a variable (its
+        context's own copy, else the shared one), (None, its index in p) for a parameter."""
         for owner in (ci, 0):
             if (name, owner) in self._columns:
-                j = self._columns.index((name, owner))
-                return float(scaled_bound[j] * self.scale[j])
-        return float(values[self.param_names.index(name)])
+                return self._columns.index((name, owner)), None
+        n_base = len(self.param_names) // len(self.contexts)
+        return None, ci * n_base + self.param_names.index(name)
 
     def solve(self, weights: Mapping[str, float], *, fixed=None, box=None, eps: Mapping[str, float] | None = None,
               params: np.ndarray | None = None, start: NLPSolution | None = None,
@@ -587,11 +589,14 @@ class SizingProblem:
 
     def _row_bounds(self, eps: Mapping[str, float] | None):
         """(lbg, ubg) of the rows (<= 0), the ties (= 0) and the objectives (<= eps, scaled)."""
-        ubg = np.concatenate([np.zeros(self.n_rows + self.n_ties),
-                              [eps[k] / self.objective_scale[i] if eps and k in eps else np.inf
-                               for i, k in enumerate(self.objectives)]])
-        lbg = np.concatenate([np.full(self.n_rows, -np.inf), np.zeros(self.n_ties),
-                              np.full(len(self.objectives), -np.inf)])
+        n = self.n_rows + self.n_ties
+        lbg = np.full(n + len(self.objectives), -np.inf)
+        lbg[self.n_rows:n] = 0.0
+        ubg = np.full(n + len(self.objectives), np.inf)
+        ubg[:n] = 0.0
+        for i, k in enumerate(self.objectives):
+            if eps and k in eps:
+                ubg[n + i] = eps[k] / self.objective_scale[i]
         return lbg, ubg
 
     # -- reading a solution ----------------------------------------------------------------
@@ -647,6 +652,12 @@ def _oracle(solver: BufferedFunction) -> list:
 def _reading(name: str, inputs, outputs) -> BufferedFunction:
     """A function of the model on numpy arrays (dense results, through the buffer interface)."""
     return BufferedFunction(ca.Function(name, inputs, [ca.densify(o) for o in outputs]))
+
+
+@functools.lru_cache(maxsize=4096)
+def _exit_angle(x: float) -> float:
+    """The exit angle at depth ratio x (a float), kept: a front's bounds ask the same few."""
+    return float(kin.exit_angle(x))
 
 
 def _scale(lower: float, upper: float) -> float:
