@@ -1,16 +1,13 @@
-"""The numerical steps of the active-set Newton re-solve (kkt.py), compiled by numba.
+"""The active-set Newton re-solve (kkt.py), compiled by numba.
 
 A warm re-solve of the sizing NLP is a few Newton steps and active-set changes on a system of
 some thirty unknowns: each step is tiny, so what a plain numpy version costs is numpy's own
-per-call overhead (about 200 calls a re-solve, 1-2 us each, against 15 us for one evaluation
-of the model). Here each step is one compiled call. The model itself is evaluated by CasADi
-between these calls (kkt.py).
-
-The whole re-solve (``solve``: the active-set changes around Newton's iterations) is one
-compiled call too: it evaluates the model by calling back the C function at an address, which
-writes the evaluation into arrays the call was given (kkt.py's ctypes callback around CasADi's
-function, interpreted or compiled), so that none of numba's per-call costs (some 5 us a call
-with a dozen array arguments) come between the steps.
+per-call overhead (about 200 calls a re-solve, 1-2 us each), and a Python loop around compiled
+steps the loop's own (a dispatch of 1 us and more a call, a dozen calls a Newton iteration, a
+copy of each evaluation). Here the whole re-solve (``solve``) is one compiled call: it
+evaluates the model by calling back the C function at an address, which writes the evaluation
+into arrays the call was given (kkt.py's ctypes callback around CasADi's function, interpreted
+or compiled).
 
 The conventions are kkt.py's: an active set is a vector of +1 (at the upper bound), -1 (at
 the lower one) and 0 (inactive), over the rows (``rows``) and over the variables' bounds
