@@ -208,3 +208,49 @@ def test_an_interrupt_inside_an_evaluation_leaves_the_compiled_re_solve_and_the_
     assert found is not None and np.allclose(found.z, [1.0, 0.0], rtol=0, atol=1e-12)
     captured = capfd.readouterr()
     assert captured.out == "" and captured.err == ""
+
+
+@pytest.mark.parametrize("hook", ["trenchopt's", "another"])
+def test_a_ctrl_c_pending_as_the_compiled_re_solve_calls_back_is_raised_not_lost(monkeypatch, capfd, hook):
+    """A SIGINT that lands while the compiled re-solve computes is delivered by Python as the
+    kernel next calls back into Python, before the callback's own code runs: ctypes hands that
+    KeyboardInterrupt to sys.unraisablehook and returns no result. The re-solve must raise it,
+    not fall back to Ipopt with the interrupt lost: with trenchopt's hook in place (the
+    interrupt kept, nothing printed, nothing handed on) and with another one (a notebook's,
+    pytest's: the interrupt raised all the same). The next solve then reaches the analytic
+    minimum (1, 0) of min (x0 - 2)^2 + (x1 - 1)^2, x0 + x1 <= 1. The interrupt is simulated
+    with PyErr_SetInterrupt called from compiled code just before the callback."""
+    import ctypes
+    import sys
+
+    import casadi as ca
+    from numba import cfunc, types
+
+    from trenchopt.sizing import kkt
+    from trenchopt.sizing import kkt_kernels as kernels
+
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 1)
+    newton = kkt.ActiveSetNewton({"x": x, "p": p, "f": (x[0] - 2) ** 2 + (x[1] - 1) ** 2, "g": x[0] + x[1]})
+    callback = newton._address
+    set_interrupt = ctypes.cast(ctypes.pythonapi.PyErr_SetInterrupt, ctypes.c_void_p).value
+
+    @cfunc(types.int32())
+    def interrupted_then_called_back():
+        kernels._call(set_interrupt)  # void PyErr_SetInterrupt(void), its undefined result not read
+        return kernels._call(callback)
+    handed_on = []
+    if hook == "trenchopt's":
+        monkeypatch.setattr(kkt, "_hook_before", handed_on.append)
+        monkeypatch.setattr(sys, "unraisablehook", kkt._unraisable)
+    else:
+        monkeypatch.setattr(sys, "unraisablehook", handed_on.append)
+    args = (np.zeros(2), np.zeros(1), np.zeros(2), np.full(2, -5.0), np.full(2, 5.0), np.array([-np.inf]),
+            np.array([1.0]), np.zeros(1))
+    newton._address = interrupted_then_called_back.address
+    with pytest.raises(KeyboardInterrupt):
+        newton.solve(*args)
+    assert len(handed_on) == (0 if hook == "trenchopt's" else 1)
+    newton._address = callback
+    found = newton.solve(*args)
+    assert found is not None and np.allclose(found.z, [1.0, 0.0], rtol=0, atol=1e-12)
+    assert capfd.readouterr().err == ""

@@ -588,7 +588,7 @@ def _same_basin(problem: SizingProblem, a: NLPSolution, b: NLPSolution) -> bool:
     differ where the objective is flat (T_act above what the drive needs, X1): along the exact
     reference front 17 pairs of roots differed only there, and their trees were searched twice
     (127 -> 93 nodes; the front unchanged, its T_act to 3e-11)."""
-    if abs(a.f - b.f) > _tie(a.f):
+    if not abs(a.f - b.f) <= _tie(a.f):  # a value that is not a number matches none
         return False
     columns = [problem.index(k) for k in ("R", *integer_names(problem)) if k in problem.var_names]
     return bool(np.allclose(a.z[columns], b.z[columns], rtol=1e-5, atol=1e-7))

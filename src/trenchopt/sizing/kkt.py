@@ -23,7 +23,10 @@ CasADi's function (interpreted, or compiled: compiled.py) for each evaluation of
 from __future__ import annotations
 
 import ctypes
+import sys
+import threading
 import time
+import weakref
 from dataclasses import dataclass
 
 import casadi as ca
@@ -67,6 +70,9 @@ class ActiveSetNewton:
         self.n, self.m, self._n_p = n, m, p.shape[0]
         self._in = np.zeros(inputs.shape[0])
         self._out = (np.zeros(1), np.zeros(m), np.zeros((m, n)), np.zeros(n), np.zeros((n, n)))
+        self._valid = np.zeros(1, np.int64)  # 1: the output arrays hold the evaluation at self._in
+        self._callback = _callback_of(self)  # the compiled solve calls it back for each evaluation
+        self._address = ctypes.cast(self._callback, ctypes.c_void_p).value
         self.use(ca.Function("kkt_parts", [inputs], parts))
         self.eval_time = 0.0  # seconds spent evaluating the NLP's functions, in all solves
 
@@ -77,23 +83,14 @@ class ActiveSetNewton:
         self._buffer.set_arg(0, memoryview(self._in))
         for i, array in enumerate(self._out):
             self._buffer.set_res(i, memoryview(array.reshape(-1)))
-        self._valid = np.zeros(1, np.int64)  # the arrays hold the evaluation at self._in
-        self._callback = kernels.CALLBACK(self._evaluate_parts)  # the compiled solve calls it back
-        self._address = ctypes.cast(self._callback, ctypes.c_void_p).value
-        self._error: BaseException | None = None
+        self._valid[0] = 0
 
-    def _evaluate_parts(self) -> int:
-        """Evaluate the KKT parts at self._in into the output arrays: 0, or 1 with the exception
-        kept (a Ctrl-C, say), raised again once the compiled solve has returned (an exception
-        cannot pass through it)."""
-        try:
-            t0 = time.perf_counter()
-            self._call()
-            self.eval_time += time.perf_counter() - t0  # the model's own cost (a benchmark reads it)
-            return 0
-        except BaseException as error:  # noqa: BLE001 - raised again by _solve
-            self._error = error
-            return 1
+    def _evaluate_parts(self) -> None:
+        """Evaluate the KKT parts at self._in into the output arrays, and say so (self._valid)."""
+        t0 = time.perf_counter()
+        self._call()
+        self.eval_time += time.perf_counter() - t0  # the model's own cost (a benchmark reads it)
+        self._valid[0] = 1
 
     def evaluate(self, z, p, lam):
         """f, g, J, grad f and the Hessian of the Lagrangian at (z, p, lam), copies. The
@@ -101,15 +98,9 @@ class ActiveSetNewton:
         result."""
         if not (kernels.stage(self._in, z, p, lam) and self._valid[0]):
             self._valid[0] = 0
-            if self._evaluate_parts():
-                self._raise()
-            self._valid[0] = 1
+            self._evaluate_parts()
         f, g, J, grad, H = self._out
         return float(f[0]), g.copy(), J.copy(), grad.copy(), H.copy()
-
-    def _raise(self):
-        error, self._error = self._error, None
-        raise error
 
     def solve(self, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p) -> NewtonResult | None:
         """The verified KKT point near (z0, lam_g0, lam_x0) for these bounds and parameters, or
@@ -118,9 +109,7 @@ class ActiveSetNewton:
         n, m = self.n, self.m
         if len(lam_g0) != m or len(lam_x0) != n or len(p) != self._n_p:
             return None
-        z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg = (np.ascontiguousarray(a, dtype=float)
-                                                   for a in (z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg))
-        return self._solve(z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, t0)
+        return self._solve(*_arrays(z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg), p, t0)
 
     def follow(self, z0, lam_g0, lam_x0, lbx0, ubx0, lbx, ubx, lbg, ubg, p) -> NewtonResult | None:
         """`solve` for the variable bounds (lbx, ubx), along a path from (lbx0, ubx0), the
@@ -136,8 +125,7 @@ class ActiveSetNewton:
         t0 = time.perf_counter()
         if len(lam_g0) != self.m or len(lam_x0) != self.n or len(p) != self._n_p:
             return None
-        z, lam_g, lam_x, lbx0, ubx0, lbx, ubx, lbg, ubg = (
-            np.ascontiguousarray(a, dtype=float) for a in (z0, lam_g0, lam_x0, lbx0, ubx0, lbx, ubx, lbg, ubg))
+        z, lam_g, lam_x, lbx0, ubx0, lbx, ubx, lbg, ubg = _arrays(z0, lam_g0, lam_x0, lbx0, ubx0, lbx, ubx, lbg, ubg)
         lower = np.flatnonzero((lbx0 != lbx) & np.isfinite(lbx0) & np.isfinite(lbx))
         upper = np.flatnonzero((ubx0 != ubx) & np.isfinite(ubx0) & np.isfinite(ubx))
         lam_x = np.where(((ubx0 != ubx) & ~np.isfinite(ubx) & (lam_x > 0))
@@ -167,14 +155,64 @@ class ActiveSetNewton:
     def _solve(self, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, t0) -> NewtonResult | None:
         """`solve` on arrays already checked and converted; t0: when the solve began."""
         f, g, J, grad, H = self._out
-        found, z, lam_g, lam_x, value, iterations = kernels.solve(
+        z, lam_g, lam_x = np.empty(self.n), np.empty(self.m), np.empty(self.n)
+        _failure.error = None
+        found, value, iterations = kernels.solve(
             self._address, self._in, self._valid, f, g, J, grad, H, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg,
-            np.ascontiguousarray(p, dtype=float), MAX_CHANGES)
-        if found == kernels.EVALUATION_FAILED and self._error is not None:
-            self._raise()
+            *_arrays(p), MAX_CHANGES, z, lam_g, lam_x)
+        if found == kernels.EVALUATION_FAILED:
+            # the callback's exception, or one Python raised as the callback was entered (a
+            # Ctrl-C: an interrupt is what stops a callback before its own code runs)
+            error, _failure.error = _failure.error, None
+            raise error if error is not None else KeyboardInterrupt
         if found != kernels.FOUND:
             return None
         return NewtonResult(z, lam_g, lam_x, value, iterations, time.perf_counter() - t0)
+
+
+def _arrays(*arrays) -> tuple[np.ndarray, ...]:
+    """Each array as the compiled solve takes it (float, contiguous, writable: a read-only array
+    would be another type to numba, compiled afresh)."""
+    return tuple(np.require(a, dtype=float, requirements=("C", "W")) for a in arrays)
+
+
+_failure = threading.local()  # .error: the exception of this thread's last callback, until read
+
+
+def _callback_of(newton: ActiveSetNewton):
+    """The C callback through which the compiled solve evaluates `newton`'s KKT parts. An
+    exception cannot pass through compiled code: the callback keeps it (_failure), leaves the
+    evaluation unmarked (the solve then stops) and ``_solve`` raises it. Python may also deliver
+    a pending Ctrl-C as the callback is entered, before its `try`: ctypes then hands the
+    KeyboardInterrupt to sys.unraisablehook, which _unraisable keeps the same way (so that
+    nothing is printed and the interrupt is not lost). It holds `newton` weakly, so that a
+    problem no longer used is freed at once, not by the garbage collector."""
+    ref = weakref.ref(newton)
+
+    def evaluate() -> int:
+        try:
+            ref()._evaluate_parts()
+        except BaseException as error:  # noqa: BLE001 - raised again by ActiveSetNewton._solve
+            _failure.error = error
+        return 0
+    _CALLBACKS.add(evaluate)
+    return kernels.CALLBACK(evaluate)
+
+
+_CALLBACKS: weakref.WeakSet = weakref.WeakSet()  # the callbacks' Python functions
+
+
+def _unraisable(report) -> None:
+    """sys.unraisablehook: an exception raised as one of the callbacks was entered is kept for
+    ``_solve`` (see _callback_of); any other goes to the hook that was in place."""
+    if report.object in _CALLBACKS:
+        _failure.error = report.exc_value
+        return
+    _hook_before(report)
+
+
+_hook_before = sys.unraisablehook
+sys.unraisablehook = _unraisable
 
 
 def meets_first_order(grad, J, z, g, lbx, ubx, lbg, ubg, active: float = 1e-7, tol: float = 1e-9) -> bool:

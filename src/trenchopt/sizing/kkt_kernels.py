@@ -37,7 +37,8 @@ FOUND, NOT_FOUND, EVALUATION_FAILED = 1, 0, -1  # of solve: verified, not (then 
 
 @intrinsic
 def _call(typingctx, address):
-    """Call the C function ``int f(void)`` at `address` (an integer): its result."""
+    """Call the C function ``int f(void)`` at `address` (an integer): its result (which
+    ``evaluate`` does not read: see there)."""
     if not isinstance(address, types.Integer):
         return None
 
@@ -50,47 +51,52 @@ def _call(typingctx, address):
 @njit(cache=True)
 def evaluate(address, inputs, valid, z, p, lam) -> bool:
     """The model evaluated at (z, p, lam) into the arrays of the function at `address` (its
-    inputs `inputs`): False where the evaluation failed. The last evaluation stands where its
-    inputs were these and it succeeded (valid[0])."""
+    inputs `inputs`): False where the evaluation failed. The function sets valid[0] to 1 once
+    the evaluation is in the arrays, and nothing else says it succeeded: a Ctrl-C that Python
+    delivers as a ctypes callback is entered, before the callback's own code runs, leaves its
+    result undefined. The last evaluation stands where its inputs were these and it succeeded."""
     if stage(inputs, z, p, lam) and valid[0]:
         return True
     valid[0] = 0
-    if _call(address) != 0:
-        return False
-    valid[0] = 1
-    return True
+    _call(address)
+    return valid[0] == 1
 
 
 @njit(cache=True)
-def solve(address, inputs, valid, f, g, J, grad, H, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, max_changes):
+def solve(address, inputs, valid, f, g, J, grad, H, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, max_changes,
+          z_out, lam_g_out, lam_x_out):
     """The verified KKT point near (z0, lam_g0, lam_x0) for these bounds and parameters, by
     Newton on an active set and up to `max_changes` changes of it (kkt.py's method): (FOUND,
-    z, lam_g, lam_x, f, iterations), or NOT_FOUND or EVALUATION_FAILED first. The function at
-    `address` evaluates f, g, J, grad and H into the arrays given (evaluate)."""
+    f, iterations) with the point and its multipliers written into z_out, lam_g_out and
+    lam_x_out, or (NOT_FOUND | EVALUATION_FAILED, 0.0, iterations). The function at `address`
+    evaluates f, g, J, grad and H into the arrays given (evaluate). Only numbers come back: no
+    array is made into a Python object on the way out, where numba runs Python code (a Ctrl-C
+    delivered there became a SystemError)."""
     z, rows, bounds, lam = start_sets(z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg)
     lam_x = np.zeros(len(lam_x0))
     iterations = 0
     if not evaluate(address, inputs, valid, z, p, lam):
-        return EVALUATION_FAILED, z, lam, lam_x, 0.0, iterations
+        return EVALUATION_FAILED, 0.0, iterations
     for _ in range(max_changes + 1):
         independent(J, lam, lam_x0, rows, bounds, lbg, ubg, lbx, ubx)  # J of the current point
         hold(z, lam, rows, bounds, lbx, ubx)
         done, z, lam, its = _newton(address, inputs, valid, g, J, grad, H, z, lam, rows, bounds, lbg, ubg, p)
         if done != CONVERGED:
-            return (EVALUATION_FAILED if done == ERROR else NOT_FOUND), z, lam, lam_x, 0.0, iterations
+            return (EVALUATION_FAILED if done == ERROR else NOT_FOUND), 0.0, iterations
         iterations += its
         lam_x = bound_multipliers(grad, J, lam, bounds)
         kind, index, side = violation(z, lam, lam_x, g, rows, bounds, lbx, ubx, lbg, ubg)
         if kind == INVALID:
-            return NOT_FOUND, z, lam, lam_x, 0.0, iterations
+            return NOT_FOUND, 0.0, iterations
         if kind == NONE:
             if not is_minimum(H, J, rows, bounds):
-                return NOT_FOUND, z, lam, lam_x, 0.0, iterations
-            return FOUND, z, lam, lam_x, f[0], iterations
+                return NOT_FOUND, 0.0, iterations
+            z_out[:], lam_g_out[:], lam_x_out[:] = z, lam, lam_x
+            return FOUND, f[0], iterations
         if side != 0:  # a constraint to add: if it depends on the active ones, one must go
             found, drop_kind, drop = blocking(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx, kind, index, side)
             if found < 0:
-                return NOT_FOUND, z, lam, lam_x, 0.0, iterations
+                return NOT_FOUND, 0.0, iterations
             if found > 0:
                 if drop_kind == ROW:
                     rows[drop], lam[drop] = 0, 0.0
@@ -102,7 +108,7 @@ def solve(address, inputs, valid, f, g, J, grad, H, z0, lam_g0, lam_x0, lbx, ubx
                 lam[index] = 0.0
         else:
             bounds[index] = side
-    return NOT_FOUND, z, lam, lam_x, 0.0, iterations
+    return NOT_FOUND, 0.0, iterations
 
 
 @njit(cache=True)
@@ -512,7 +518,7 @@ _loaded = False
 def precompile() -> None:
     """Compile the kernels for the argument types kkt.py passes (and so fill numba's cache), on
     a problem of two variables and one row: `make install` runs it, so that no first sizing
-    waits about 20 s for the compiler."""
+    waits 30-40 s for the compiler."""
     inputs, valid = np.zeros(5), np.zeros(1, np.int64)  # z (2), p (2), lam (1)
     f, g, J, grad, H = np.zeros(1), np.zeros(1), np.zeros((1, 2)), np.zeros(2), np.zeros((2, 2))
 
@@ -521,15 +527,17 @@ def precompile() -> None:
         f[0] = np.sum((z - p) ** 2)
         g[0], J[0], grad[:] = z.sum(), 1.0, 2.0 * (z - p)
         H[:] = 2.0 * np.eye(2)
+        valid[0] = 1
         return 0
     callback = CALLBACK(parts)
     address = ctypes.cast(callback, ctypes.c_void_p).value
     stage(inputs, np.zeros(2), np.zeros(2), np.zeros(1))
     lbx, ubx, lbg, ubg = np.full(2, -10.0), np.full(2, 10.0), np.array([-np.inf]), np.array([1.0])
+    z, lam_g, lam_x = np.zeros(2), np.zeros(1), np.zeros(2)
     found = solve(address, inputs, valid, f, g, J, grad, H, np.zeros(2), np.zeros(1), np.zeros(2),
-                  lbx, ubx, lbg, ubg, np.array([2.0, 1.0]), 4)
-    if found[0] != FOUND or not np.allclose(found[1], [1.0, 0.0]):  # a broken build
-        raise RuntimeError(f"the compiled Newton re-solve failed its check: {found}")
+                  lbx, ubx, lbg, ubg, np.array([2.0, 1.0]), 4, z, lam_g, lam_x)
+    if found[0] != FOUND or not np.allclose(z, [1.0, 0.0]):  # a broken build
+        raise RuntimeError(f"the compiled Newton re-solve failed its check: {found}, z = {z}")
 
 
 CALLBACK = ctypes.CFUNCTYPE(ctypes.c_int)  # the model's evaluation, as ``solve`` calls it
