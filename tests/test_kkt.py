@@ -254,3 +254,55 @@ def test_a_ctrl_c_pending_as_the_compiled_re_solve_calls_back_is_raised_not_lost
     found = newton.solve(*args)
     assert found is not None and np.allclose(found.z, [1.0, 0.0], rtol=0, atol=1e-12)
     assert capfd.readouterr().err == ""
+
+
+def _toy_newton():
+    """Newton on min (x0 - 2)^2 + (x1 - 1)^2, x0 + x1 <= 1 (its minimum (1, 0)), and a solve's
+    arguments from (0, 0)."""
+    import casadi as ca
+
+    from trenchopt.sizing.kkt import ActiveSetNewton
+
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 1)
+    newton = ActiveSetNewton({"x": x, "p": p, "f": (x[0] - 2) ** 2 + (x[1] - 1) ** 2, "g": x[0] + x[1]})
+    return newton, (np.zeros(2), np.zeros(1), np.zeros(2), np.full(2, -5.0), np.full(2, 5.0), np.array([-np.inf]),
+                    np.array([1.0]), np.zeros(1))
+
+
+def test_an_interrupt_as_an_evaluation_begins_leaves_no_stale_values(monkeypatch):
+    """A Ctrl-C delivered right after the new inputs are staged, before the model runs, must
+    not leave the previous point's values standing for the new inputs: evaluated again there,
+    f is (1 - 2)^2 + (1 - 1)^2 = 1, not the 5 of (0, 0)."""
+    from trenchopt.sizing import kkt_kernels as kernels
+
+    newton, _ = _toy_newton()
+    assert newton.evaluate(np.zeros(2), np.zeros(1), np.zeros(1))[0] == 5.0
+    stage = kernels.stage
+
+    def staged_then_interrupted(*args):
+        stage(*args)
+        raise KeyboardInterrupt
+    monkeypatch.setattr(kernels, "stage", staged_then_interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        newton.evaluate(np.ones(2), np.zeros(1), np.zeros(1))
+    monkeypatch.undo()
+    assert newton.evaluate(np.ones(2), np.zeros(1), np.zeros(1))[0] == 1.0
+
+
+def test_an_interrupt_after_an_evaluation_finished_inside_the_callback_is_raised():
+    """An exception raised in the callback after its evaluation is marked done (a trace
+    function's event, say: pdb, a coverage tool) is still raised by the re-solve, whatever the
+    compiled code made of the evaluation, and the next solve reaches the minimum (1, 0)."""
+    newton, args = _toy_newton()
+    evaluate, calls = newton._evaluate_parts, []
+
+    def evaluated_then_interrupted():
+        evaluate()
+        calls.append(1)
+        if len(calls) == 1:
+            raise KeyboardInterrupt
+    newton._evaluate_parts = evaluated_then_interrupted
+    with pytest.raises(KeyboardInterrupt):
+        newton.solve(*args)
+    found = newton.solve(*args)
+    assert found is not None and np.allclose(found.z, [1.0, 0.0], rtol=0, atol=1e-12)

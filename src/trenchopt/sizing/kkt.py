@@ -23,6 +23,7 @@ CasADi's function (interpreted, or compiled: compiled.py) for each evaluation of
 from __future__ import annotations
 
 import ctypes
+import functools
 import sys
 import threading
 import time
@@ -72,7 +73,7 @@ class ActiveSetNewton:
         self._out = (np.zeros(1), np.zeros(m), np.zeros((m, n)), np.zeros(n), np.zeros((n, n)))
         self._valid = np.zeros(1, np.int64)  # 1: the output arrays hold the evaluation at self._in
         self._callback = _callback_of(self)  # the compiled solve calls it back for each evaluation
-        self._address = ctypes.cast(self._callback, ctypes.c_void_p).value
+        self._address = ctypes.c_void_p.from_buffer(self._callback).value  # (a cast keeps a cycle)
         self.use(ca.Function("kkt_parts", [inputs], parts))
         self.eval_time = 0.0  # seconds spent evaluating the NLP's functions, in all solves
 
@@ -96,8 +97,11 @@ class ActiveSetNewton:
         """f, g, J, grad f and the Hessian of the Lagrangian at (z, p, lam), copies. The
         function is pure: the last evaluation, kept where its inputs are the same, changes no
         result."""
-        if not (kernels.stage(self._in, z, p, lam) and self._valid[0]):
-            self._valid[0] = 0
+        fresh = self._valid[0] == 1
+        self._valid[0] = 0  # until the arrays are known to hold the evaluation at these inputs
+        if kernels.stage(self._in, *_arrays(z, p, lam)) and fresh:
+            self._valid[0] = 1
+        else:
             self._evaluate_parts()
         f, g, J, grad, H = self._out
         return float(f[0]), g.copy(), J.copy(), grad.copy(), H.copy()
@@ -160,11 +164,15 @@ class ActiveSetNewton:
         found, value, iterations = kernels.solve(
             self._address, self._in, self._valid, f, g, J, grad, H, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg,
             *_arrays(p), MAX_CHANGES, z, lam_g, lam_x)
-        if found == kernels.EVALUATION_FAILED:
-            # the callback's exception, or one Python raised as the callback was entered (a
-            # Ctrl-C: an interrupt is what stops a callback before its own code runs)
-            error, _failure.error = _failure.error, None
-            raise error if error is not None else KeyboardInterrupt
+        # an exception the callback kept, whatever the kernel made of its evaluation; or, where an
+        # evaluation failed with none kept, the interrupt that Python raised as the callback was
+        # entered with another sys.unraisablehook in place (nothing else stops it before its try)
+        error, _failure.error = _failure.error, None
+        if error is not None or found == kernels.EVALUATION_FAILED:
+            try:
+                raise error if error is not None else KeyboardInterrupt
+            finally:
+                error = None  # no cycle through this frame
         if found != kernels.FOUND:
             return None
         return NewtonResult(z, lam_g, lam_x, value, iterations, time.perf_counter() - t0)
@@ -180,32 +188,32 @@ _failure = threading.local()  # .error: the exception of this thread's last call
 
 
 def _callback_of(newton: ActiveSetNewton):
-    """The C callback through which the compiled solve evaluates `newton`'s KKT parts. An
-    exception cannot pass through compiled code: the callback keeps it (_failure), leaves the
-    evaluation unmarked (the solve then stops) and ``_solve`` raises it. Python may also deliver
-    a pending Ctrl-C as the callback is entered, before its `try`: ctypes then hands the
-    KeyboardInterrupt to sys.unraisablehook, which _unraisable keeps the same way (so that
-    nothing is printed and the interrupt is not lost). It holds `newton` weakly, so that a
-    problem no longer used is freed at once, not by the garbage collector."""
-    ref = weakref.ref(newton)
-
-    def evaluate() -> int:
-        try:
-            ref()._evaluate_parts()
-        except BaseException as error:  # noqa: BLE001 - raised again by ActiveSetNewton._solve
-            _failure.error = error
-        return 0
-    _CALLBACKS.add(evaluate)
-    return kernels.CALLBACK(evaluate)
+    """The C callback through which the compiled solve evaluates `newton`'s KKT parts
+    (_evaluate_through), holding `newton` weakly: no reference cycle keeps a problem no longer
+    used for the garbage collector."""
+    return kernels.CALLBACK(functools.partial(_evaluate_through, weakref.ref(newton)))
 
 
-_CALLBACKS: weakref.WeakSet = weakref.WeakSet()  # the callbacks' Python functions
+def _evaluate_through(newton) -> int:
+    """The callback's body. An exception cannot pass through compiled code: it is kept
+    (_failure) for ``_solve`` to raise, and the evaluation is left unmarked (the solve stops).
+    Python may also deliver a pending Ctrl-C as this function is entered, before its `try`:
+    ctypes then hands the KeyboardInterrupt to sys.unraisablehook, where _unraisable keeps it
+    the same way (nothing printed, the interrupt not lost)."""
+    try:
+        newton()._evaluate_parts()
+    except BaseException as error:  # noqa: BLE001 - raised again by ActiveSetNewton._solve
+        _failure.error = error
+    return 0
 
 
 def _unraisable(report) -> None:
-    """sys.unraisablehook: an exception raised as one of the callbacks was entered is kept for
-    ``_solve`` (see _callback_of); any other goes to the hook that was in place."""
-    if report.object in _CALLBACKS:
+    """sys.unraisablehook: an exception that left the callback (raised as it was entered: its
+    traceback begins in _evaluate_through) is kept for ``_solve``; any other goes to the hook
+    that was in place. (Python 3.13 and later report a callback's function in the message,
+    not as the report's object: the traceback says it on every version.)"""
+    tb = report.exc_traceback
+    if tb is not None and tb.tb_frame.f_code is _evaluate_through.__code__:
         _failure.error = report.exc_value
         return
     _hook_before(report)
