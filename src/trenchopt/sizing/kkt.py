@@ -194,14 +194,15 @@ def _callback_of(newton: ActiveSetNewton):
     return kernels.CALLBACK(functools.partial(_evaluate_through, weakref.ref(newton)))
 
 
-def _evaluate_through(newton) -> int:
-    """The callback's body. An exception cannot pass through compiled code: it is kept
-    (_failure) for ``_solve`` to raise, and the evaluation is left unmarked (the solve stops).
-    Python may also deliver a pending Ctrl-C as this function is entered, before its `try`:
-    ctypes then hands the KeyboardInterrupt to sys.unraisablehook, where _unraisable keeps it
-    the same way (nothing printed, the interrupt not lost)."""
+def _evaluate_through(newton_ref: weakref.ref) -> int:
+    """The callback's body (`newton_ref`: a weak reference to its ActiveSetNewton). An
+    exception cannot pass through compiled code: it is kept (_failure) for ``_solve`` to raise,
+    and the evaluation is left unmarked (the solve stops). Python may also deliver a pending
+    Ctrl-C as this function is entered, before its `try`: ctypes then hands the
+    KeyboardInterrupt to sys.unraisablehook, where _unraisable keeps it the same way (nothing
+    printed, the interrupt not lost)."""
     try:
-        newton()._evaluate_parts()
+        newton_ref()._evaluate_parts()
     except BaseException as error:  # noqa: BLE001 - raised again by ActiveSetNewton._solve
         _failure.error = error
     return 0
