@@ -160,6 +160,38 @@ def test_newton_follows_an_intervals_edge_out_to_the_local_minimum_beyond_it(k):
     assert problem.value(boxed.z, "R") == pytest.approx(R, rel=1e-6)
 
 
+def _interrupting(callback: int):
+    """A C function that makes a SIGINT pending (PyErr_SetInterrupt) and then calls the callback
+    at `callback`: an interrupt that lands in compiled code just before it calls back (Python
+    delivers it as the callback is entered). Keep it while its address is in use."""
+    import ctypes
+
+    from numba import cfunc, types
+
+    from trenchopt.sizing import kkt_kernels as kernels
+
+    set_interrupt = ctypes.cast(ctypes.pythonapi.PyErr_SetInterrupt, ctypes.c_void_p).value
+
+    @cfunc(types.int32())
+    def interrupted_then_called_back():
+        kernels._call(set_interrupt)  # void PyErr_SetInterrupt(void), its undefined result not read
+        return kernels._call(callback)
+    return interrupted_then_called_back
+
+
+def _toy_newton():
+    """Newton on min (x0 - 2)^2 + (x1 - 1)^2, x0 + x1 <= 1 (its minimum (1, 0)), and a solve's
+    arguments from (0, 0)."""
+    import casadi as ca
+
+    from trenchopt.sizing.kkt import ActiveSetNewton
+
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 1)
+    newton = ActiveSetNewton({"x": x, "p": p, "f": (x[0] - 2) ** 2 + (x[1] - 1) ** 2, "g": x[0] + x[1]})
+    return newton, (np.zeros(2), np.zeros(1), np.zeros(2), np.full(2, -5.0), np.full(2, 5.0), np.array([-np.inf]),
+                    np.array([1.0]), np.zeros(1))
+
+
 @pytest.mark.parametrize("upper, expected", [(3.0, [2.0, 1.0]), (np.inf, [2.0, 1.0]), (1.5, [1.5, 1.0]),
                                              (1.0, [1.0, 1.0])])
 def test_following_a_widening_bound_ends_at_the_analytic_minimum(upper, expected):
@@ -167,12 +199,7 @@ def test_following_a_widening_bound_ends_at_the_analytic_minimum(upper, expected
     multiplier 2) to x0 <= `upper`: the minimum beyond the old bound (2, 1) where the new one
     allows it, else on it; a bound that becomes infinite (its multiplier dropped with it), or
     none that moves, as well."""
-    import casadi as ca
-
-    from trenchopt.sizing.kkt import ActiveSetNewton
-
-    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 1)
-    newton = ActiveSetNewton({"x": x, "p": p, "f": (x[0] - 2) ** 2 + (x[1] - 1) ** 2, "g": x[0] + x[1]})
+    newton, _ = _toy_newton()
     lower = np.array([-5.0, -5.0])
     found = newton.follow(np.array([1.0, 1.0]), np.zeros(1), np.array([2.0, 0.0]), lower, np.array([1.0, 5.0]),
                           lower, np.array([upper, 5.0]), np.array([-np.inf]), np.array([10.0]), np.zeros(1))
@@ -185,12 +212,7 @@ def test_an_interrupt_inside_an_evaluation_leaves_the_compiled_re_solve_and_the_
     with that KeyboardInterrupt, prints nothing (no 'Exception ignored' traceback of ctypes),
     and the next solve starts afresh and reaches the analytic minimum (1, 0) of
     min (x0 - 2)^2 + (x1 - 1)^2, x0 + x1 <= 1."""
-    import casadi as ca
-
-    from trenchopt.sizing.kkt import ActiveSetNewton
-
-    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 1)
-    newton = ActiveSetNewton({"x": x, "p": p, "f": (x[0] - 2) ** 2 + (x[1] - 1) ** 2, "g": x[0] + x[1]})
+    newton, args = _toy_newton()
     evaluate, calls = newton._call, []
 
     def interrupted():
@@ -199,8 +221,6 @@ def test_an_interrupt_inside_an_evaluation_leaves_the_compiled_re_solve_and_the_
             raise KeyboardInterrupt
         evaluate()
     newton._call = interrupted
-    args = (np.zeros(2), np.zeros(1), np.zeros(2), np.full(2, -5.0), np.full(2, 5.0), np.array([-np.inf]),
-            np.array([1.0]), np.zeros(1))
     with pytest.raises(KeyboardInterrupt):
         newton.solve(*args)
     assert len(calls) == 2
@@ -220,33 +240,20 @@ def test_a_ctrl_c_pending_as_the_compiled_re_solve_calls_back_is_raised_not_lost
     pytest's: the interrupt raised all the same). The next solve then reaches the analytic
     minimum (1, 0) of min (x0 - 2)^2 + (x1 - 1)^2, x0 + x1 <= 1. The interrupt is simulated
     with PyErr_SetInterrupt called from compiled code just before the callback."""
-    import ctypes
     import sys
 
-    import casadi as ca
-    from numba import cfunc, types
-
     from trenchopt.sizing import kkt
-    from trenchopt.sizing import kkt_kernels as kernels
 
-    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 1)
-    newton = kkt.ActiveSetNewton({"x": x, "p": p, "f": (x[0] - 2) ** 2 + (x[1] - 1) ** 2, "g": x[0] + x[1]})
+    newton, args = _toy_newton()
     callback = newton._address
-    set_interrupt = ctypes.cast(ctypes.pythonapi.PyErr_SetInterrupt, ctypes.c_void_p).value
-
-    @cfunc(types.int32())
-    def interrupted_then_called_back():
-        kernels._call(set_interrupt)  # void PyErr_SetInterrupt(void), its undefined result not read
-        return kernels._call(callback)
+    interrupting = _interrupting(callback)
     handed_on = []
     if hook == "trenchopt's":
         monkeypatch.setattr(kkt, "_hook_before", handed_on.append)
         monkeypatch.setattr(sys, "unraisablehook", kkt._unraisable)
     else:
         monkeypatch.setattr(sys, "unraisablehook", handed_on.append)
-    args = (np.zeros(2), np.zeros(1), np.zeros(2), np.full(2, -5.0), np.full(2, 5.0), np.array([-np.inf]),
-            np.array([1.0]), np.zeros(1))
-    newton._address = interrupted_then_called_back.address
+    newton._address = interrupting.address
     with pytest.raises(KeyboardInterrupt):
         newton.solve(*args)
     assert len(handed_on) == (0 if hook == "trenchopt's" else 1)
@@ -256,36 +263,19 @@ def test_a_ctrl_c_pending_as_the_compiled_re_solve_calls_back_is_raised_not_lost
     assert capfd.readouterr().err == ""
 
 
-def _toy_newton():
-    """Newton on min (x0 - 2)^2 + (x1 - 1)^2, x0 + x1 <= 1 (its minimum (1, 0)), and a solve's
-    arguments from (0, 0)."""
-    import casadi as ca
-
-    from trenchopt.sizing.kkt import ActiveSetNewton
-
-    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 1)
-    newton = ActiveSetNewton({"x": x, "p": p, "f": (x[0] - 2) ** 2 + (x[1] - 1) ** 2, "g": x[0] + x[1]})
-    return newton, (np.zeros(2), np.zeros(1), np.zeros(2), np.full(2, -5.0), np.full(2, 5.0), np.array([-np.inf]),
-                    np.array([1.0]), np.zeros(1))
-
-
-def test_an_interrupt_as_an_evaluation_begins_leaves_no_stale_values(monkeypatch):
-    """A Ctrl-C delivered right after the new inputs are staged, before the model runs, must
-    not leave the previous point's values standing for the new inputs: evaluated again there,
-    f is (1 - 2)^2 + (1 - 1)^2 = 1, not the 5 of (0, 0)."""
-    from trenchopt.sizing import kkt_kernels as kernels
-
+def test_an_interrupt_as_an_evaluation_begins_leaves_no_stale_values():
+    """A Ctrl-C delivered as an evaluation at new inputs calls back, before the model runs,
+    must not leave the previous point's values standing for the new inputs: evaluated again
+    there, f is (1 - 2)^2 + (1 - 1)^2 = 1, not the 5 of (0, 0). The interrupt is simulated with
+    PyErr_SetInterrupt called from compiled code just before the callback."""
     newton, _ = _toy_newton()
     assert newton.evaluate(np.zeros(2), np.zeros(1), np.zeros(1))[0] == 5.0
-    stage = kernels.stage
-
-    def staged_then_interrupted(*args):
-        stage(*args)
-        raise KeyboardInterrupt
-    monkeypatch.setattr(kernels, "stage", staged_then_interrupted)
+    callback = newton._address
+    interrupting = _interrupting(callback)
+    newton._address = interrupting.address
     with pytest.raises(KeyboardInterrupt):
         newton.evaluate(np.ones(2), np.zeros(1), np.zeros(1))
-    monkeypatch.undo()
+    newton._address = callback
     assert newton.evaluate(np.ones(2), np.zeros(1), np.zeros(1))[0] == 1.0
 
 

@@ -94,15 +94,11 @@ class ActiveSetNewton:
         self._valid[0] = 1
 
     def evaluate(self, z, p, lam):
-        """f, g, J, grad f and the Hessian of the Lagrangian at (z, p, lam), copies. The
-        function is pure: the last evaluation, kept where its inputs are the same, changes no
-        result."""
-        fresh = self._valid[0] == 1
-        self._valid[0] = 0  # until the arrays are known to hold the evaluation at these inputs
-        if kernels.stage(self._in, *_arrays(z, p, lam)) and fresh:
-            self._valid[0] = 1
-        else:
-            self._evaluate_parts()
+        """f, g, J, grad f and the Hessian of the Lagrangian at (z, p, lam), copies: the
+        compiled solve's own evaluation (kkt_kernels.evaluate), the last one kept where its
+        inputs are the same. The function is pure: the memory changes no result."""
+        _failure.error = None
+        _raise_kept(not kernels.evaluate(self._address, self._in, self._valid, *_arrays(z, p, lam)))
         f, g, J, grad, H = self._out
         return float(f[0]), g.copy(), J.copy(), grad.copy(), H.copy()
 
@@ -164,15 +160,7 @@ class ActiveSetNewton:
         found, value, iterations = kernels.solve(
             self._address, self._in, self._valid, f, g, J, grad, H, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg,
             *_arrays(p), MAX_CHANGES, z, lam_g, lam_x)
-        # an exception the callback kept, whatever the kernel made of its evaluation; or, where an
-        # evaluation failed with none kept, the interrupt that Python raised as the callback was
-        # entered with another sys.unraisablehook in place (nothing else stops it before its try)
-        error, _failure.error = _failure.error, None
-        if error is not None or found == kernels.EVALUATION_FAILED:
-            try:
-                raise error if error is not None else KeyboardInterrupt
-            finally:
-                error = None  # no cycle through this frame
+        _raise_kept(found == kernels.EVALUATION_FAILED)
         if found != kernels.FOUND:
             return None
         return NewtonResult(z, lam_g, lam_x, value, iterations, time.perf_counter() - t0)
@@ -185,6 +173,19 @@ def _arrays(*arrays) -> tuple[np.ndarray, ...]:
 
 
 _failure = threading.local()  # .error: the exception of this thread's last callback, until read
+
+
+def _raise_kept(failed: bool) -> None:
+    """After a compiled call: raise the exception the callback kept, whatever the compiled code
+    made of its evaluation; or, where an evaluation `failed` with none kept, the interrupt that
+    Python raised as the callback was entered with another sys.unraisablehook in place (nothing
+    else stops it before its try)."""
+    error, _failure.error = _failure.error, None
+    if error is not None or failed:
+        try:
+            raise error if error is not None else KeyboardInterrupt
+        finally:
+            error = None  # no cycle through this frame
 
 
 def _callback_of(newton: ActiveSetNewton):

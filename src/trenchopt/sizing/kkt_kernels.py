@@ -531,7 +531,7 @@ def precompile() -> None:
         return 0
     callback = CALLBACK(parts)
     address = ctypes.cast(callback, ctypes.c_void_p).value
-    stage(inputs, np.zeros(2), np.zeros(2), np.zeros(1))
+    evaluate(address, inputs, valid, np.zeros(2), np.zeros(2), np.zeros(1))
     lbx, ubx, lbg, ubg = np.full(2, -10.0), np.full(2, 10.0), np.array([-np.inf]), np.array([1.0])
     z, lam_g, lam_x = np.zeros(2), np.zeros(1), np.zeros(2)
     found = solve(address, inputs, valid, f, g, J, grad, H, np.zeros(2), np.zeros(1), np.zeros(2),
