@@ -47,6 +47,11 @@ STATUS_WORDS = {
     "Newton_KKT_Verified": ("a warm re-solve by Newton's method on the known active set, accepted only where it "
                             "verifies as Ipopt's solution would (every row met, multipliers of the right sign, "
                             "stationary to 1e-10, a minimum)"),
+    "Interior_Point_KKT_Verified": ("a solve from a nearby point that Newton could not take, by trenchopt's "
+                                    "compiled interior-point method (Ipopt's, on a problem this small), then put "
+                                    "on its active set by Newton and accepted only where it verifies as Ipopt's "
+                                    "solution would (every row met, multipliers of the right sign, stationary to "
+                                    "1e-10, a minimum)"),
     "Start_First_Order_Verified": ("a solve not needed: its start (the earlier stage's optimum, for a "
                                    "tie-breaking polish; a relaxation that landed on its integer choice, put on "
                                    "it) already meets its first-order conditions (no direction the active "

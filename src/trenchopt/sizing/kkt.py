@@ -33,9 +33,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from . import interior_kernels
 from . import kkt_kernels as kernels
 
 MAX_CHANGES = 4
+INTERIOR_ITERATIONS = 60  # of an interior-point solve (interior_kernels): Ipopt's warm ones here take 10-30
 MIN_STEP = 1 / 16  # of a path of bounds (follow): the shortest step tried
 MAX_STEPS = 8  # the solves a path may take
 
@@ -151,6 +153,28 @@ class ActiveSetNewton:
                 return found
             z, lam_g, lam_x = found.z, found.lam_g, found.lam_x
         return None
+
+    def interior(self, z0, lbx, ubx, lbg, ubg, p) -> NewtonResult | None:
+        """The verified KKT point that the interior-point method (interior_kernels.solve) finds
+        from the primal point z0, put exactly on its active set by Newton, or None (then solve
+        with Ipopt)."""
+        t0 = time.perf_counter()
+        if len(z0) != self.n or len(lbg) != self.m or len(p) != self._n_p:
+            return None
+        f, g, J, grad, H = self._out
+        z, lam_g, lam_x = np.empty(self.n), np.empty(self.m), np.empty(self.n)
+        arrays = _arrays(lbx, ubx, lbg, ubg, p)
+        _failure.error = None
+        found, _, iterations = interior_kernels.solve(
+            self._address, self._in, self._valid, f, g, J, grad, H, *_arrays(z0), *arrays, INTERIOR_ITERATIONS,
+            z, lam_g, lam_x)
+        _raise_kept(found == kernels.EVALUATION_FAILED)
+        if found != kernels.FOUND:
+            return None
+        exact = self._solve(z, lam_g, lam_x, *arrays, t0)
+        if exact is not None:
+            exact.iterations += iterations
+        return exact
 
     def _solve(self, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, t0) -> NewtonResult | None:
         """`solve` on arrays already checked and converted; t0: when the solve began."""

@@ -516,9 +516,9 @@ _loaded = False
 
 
 def precompile() -> None:
-    """Compile the kernels for the argument types kkt.py passes (and so fill numba's cache), on
-    a problem of two variables and one row: `make install` runs it, so that no first sizing
-    waits 30-40 s for the compiler."""
+    """Compile the kernels (this module's and interior_kernels') for the argument types kkt.py
+    passes (and so fill numba's cache), on a problem of two variables and one row: `make
+    install` runs it, so that no first sizing waits 50 s for the compiler."""
     inputs, valid = np.zeros(5), np.zeros(1, np.int64)  # z (2), p (2), lam (1)
     f, g, J, grad, H = np.zeros(1), np.zeros(1), np.zeros((1, 2)), np.zeros(2), np.zeros((2, 2))
 
@@ -538,6 +538,12 @@ def precompile() -> None:
                   lbx, ubx, lbg, ubg, np.array([2.0, 1.0]), 4, z, lam_g, lam_x)
     if found[0] != FOUND or not np.allclose(z, [1.0, 0.0]):  # a broken build
         raise RuntimeError(f"the compiled Newton re-solve failed its check: {found}, z = {z}")
+    from . import interior_kernels  # (it imports this module's evaluate)
+
+    found = interior_kernels.solve(address, inputs, valid, f, g, J, grad, H, np.zeros(2), lbx, ubx, lbg, ubg,
+                                   np.array([2.0, 1.0]), 60, z, lam_g, lam_x)
+    if found[0] != FOUND or not np.allclose(z, [1.0, 0.0], atol=1e-8):
+        raise RuntimeError(f"the compiled interior-point solve failed its check: {found}, z = {z}")
 
 
 CALLBACK = ctypes.CFUNCTYPE(ctypes.c_int)  # the model's evaluation, as ``solve`` calls it

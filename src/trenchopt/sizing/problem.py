@@ -59,6 +59,7 @@ OPERATING = ("U", "f", "d")  # the variables a context with its own operating po
 TIE = "theta_m"  # the exit-angle variable of each context
 FEASIBLE_SLACK = 1e-7  # total scaled slack of an elastic solution below this: no relaxation needed
 NEWTON_STATUS = "Newton_KKT_Verified"  # a warm re-solve that Newton's method found and verified
+INTERIOR_STATUS = "Interior_Point_KKT_Verified"  # the compiled interior point's optimum, Newton-verified
 STATIONARY_STATUS = "Start_First_Order_Verified"  # a solve whose start already meets its first-order conditions
 ROW_TOL = 1e-9  # a start within this (scaled, relative) of every row's limit meets it (SizingProblem.stationary)
 NLP_LIBRARY, ELASTIC_LIBRARY = "trenchopt_nlp", "trenchopt_elastic"  # the compiled libraries' names
@@ -100,8 +101,9 @@ class NLPSolution:
     wall_time: float
     elastic: bool = False
     method: str = "ipopt"  # "newton": a warm re-solve on the active set, verified (sizing/kkt.py);
-    # "ipopt+newton": Ipopt's solution put exactly on its active set by Newton; "stationary": the
-    # start, which met the problem's first-order conditions (SizingProblem.stationary)
+    # "ipopt+newton": Ipopt's solution put exactly on its active set by Newton; "interior+newton":
+    # the compiled interior point's (sizing/interior_kernels.py) so put; "stationary": the start,
+    # which met the problem's first-order conditions (SizingProblem.stationary)
     callback_time: float = 0.0  # of wall_time, the time spent evaluating the NLP's functions (the model)
     # the roots of the search that found it, by region of R ((lo, hi) -> NLPSolution) and by
     # front anchor (integer.AnchorRoot(k) -> the root started from anchor k): where the next
@@ -163,6 +165,7 @@ class SizingProblem:
         self._tie_sources = [(self._tie_columns[ci], self._source_of("d", ci), self._source_of("R", ci))
                              for ci in range(len(self.contexts))]
         self.n_vars = len(self._columns)
+        self._integer_columns = [j for j, v in enumerate(variables) if v.integer]
 
         z = ca.SX.sym("z", self.n_vars)
         p = ca.SX.sym("p", len(self.param_names))
@@ -496,9 +499,20 @@ class SizingProblem:
             quick = self._newton_from(start, lbz, ubz, lbg, ubg, args["p"])
             if quick is not None:
                 return quick
-            # the active set changed beyond what Newton mends: Ipopt from the point alone, with
-            # its default barrier (measured 1.5 times as fast here as a start with the
-            # multipliers; a sliver keeps the warm start: 1.8 times slower without it)
+            # the active set changed beyond what Newton mends: the compiled interior point from
+            # the point alone where the integers are fixed, then Ipopt so (with its default
+            # barrier: measured 1.5 times as fast here as a start with the multipliers; a sliver
+            # keeps the warm start: 1.8 times slower without it). Only from a solution nearby
+            # (a warm solve), as Newton: from a made-up start (hot=False, the drums across R of
+            # a multi-start) it may end in another basin than Ipopt's, and did (member 20 of
+            # the random family). Not on a relaxation: m and n are flat there, and where an
+            # interior point leaves them decides the branching and the later stage's starts
+            # (the interior point's and Ipopt's differ; on the exact reference front the
+            # tie-breaking T_act then differed at 22 of 50 points)
+            if np.all(lbz[self._integer_columns] == ubz[self._integer_columns]):
+                interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"])
+                if interior is not None:
+                    return interior
             warm = False
         if warm:
             lam_x0 = start.lam_x
@@ -550,6 +564,18 @@ class SizingProblem:
             return None
         return NLPSolution(kkt.z, kkt.lam_g, kkt.lam_x, kkt.f, NEWTON_STATUS, True, kkt.iterations,
                            time.perf_counter() - t0, method="newton", callback_time=self._kkt().eval_time - evaluated)
+
+    def _interior_from(self, x0: np.ndarray, lbz, ubz, lbg, ubg, p) -> NLPSolution | None:
+        """The compiled interior point's optimum from x0, put exactly on its active set by
+        Newton and verified (ActiveSetNewton.interior), or None (then Ipopt)."""
+        t0, evaluated = time.perf_counter(), self._kkt().eval_time
+        found = self._kkt().interior(x0, lbz, ubz, lbg, ubg, p)
+        check_interrupted()
+        if found is None:
+            return None
+        return NLPSolution(found.z, found.lam_g, found.lam_x, found.f, INTERIOR_STATUS, True, found.iterations,
+                           time.perf_counter() - t0, method="interior+newton",
+                           callback_time=self._kkt().eval_time - evaluated)
 
     def stationary(self, weights: Mapping[str, float], start: NLPSolution, *, fixed=None,
                    eps: Mapping[str, float] | None = None) -> NLPSolution | None:

@@ -1,0 +1,372 @@
+"""A primal-dual interior-point solve of the sizing NLP, dense and compiled by numba.
+
+Where Newton on the known active set cannot take a warm re-solve (kkt.py: the active set changes
+beyond what its few changes mend, or a branch-and-bound child's box cuts the parent's point),
+the solve went to Ipopt, whose own work on a problem of ten variables and twenty rows (its
+vectors, MUMPS's factorisation, the allocations: about 180 us an iteration, 15-20 iterations
+from a warm point) is most of a front's time. This is Ipopt's method on the same formulation,
+written for a problem this small: the rows as equalities with slacks, a log barrier on every
+finite bound of a variable or slack, the monotone (Fiacco-McCormick) decrease of the barrier
+parameter from Ipopt's default, Newton's step on the primal-dual equations condensed to the
+variables (the equalities by their null space), the Hessian regularised until its reduced part
+is positive definite (Ipopt's inertia correction), the fraction-to-the-boundary rule, and
+Ipopt's filter line search with its second-order corrections (not its restoration phase: where
+the line search fails, Ipopt solves).
+
+Its answer is not taken as it is: it only finds the active set and the basin, and kkt.py puts
+the point exactly on that active set by Newton and verifies it (stationarity, every row, the
+multipliers' signs, the second-order condition), as it does Ipopt's own solutions; where the
+interior point does not converge, or Newton does not verify, Ipopt solves as before. It never
+decides that a problem is infeasible.
+
+The model is evaluated by kkt_kernels.evaluate (the same callback into CasADi's function),
+the evaluation's arrays holding f, g, J, grad f and the Hessian of f + lam'g.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .kkt_kernels import EVALUATION_FAILED, FOUND, NOT_FOUND, evaluate
+
+TOL = 1e-10  # the scaled optimality error at which the point goes to Newton (kkt.py) to be made exact
+MU_INIT = 0.1  # Ipopt's defaults, as its fallback solves from a point alone use them
+BOUND_PUSH = 1e-2  # bound_push and bound_frac: how far inside its bounds the start is put
+KAPPA_EPS, KAPPA_MU, THETA_MU = 10.0, 0.2, 1.5  # the barrier's decrease (Ipopt's)
+KAPPA_SIGMA = 1e10  # the bound multipliers kept within this factor of mu / slack (Ipopt's)
+S_MAX = 100.0  # the scaling of the dual and complementarity errors (Ipopt's s_max)
+ETA_PHI, GAMMA_THETA, GAMMA_PHI, GAMMA_ALPHA = 1e-4, 1e-5, 1e-8, 0.05  # the filter's (Ipopt's)
+DELTA_SWITCH, S_THETA, S_PHI = 1.0, 1.1, 2.3  # its switching condition (Ipopt's)
+MAX_SOC = 4  # second-order corrections a step may try (Ipopt's)
+REJECTED, F_TYPE, H_TYPE = 0, 1, 2  # a trial point: rejected, accepted by the objective, by the filter
+DELTA_FIRST, DELTA_MIN, DELTA_MAX = 1e-4, 1e-20, 1e40  # the Hessian's regularisation (Ipopt's)
+
+
+@njit(cache=True)
+def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, max_iter,
+          z_out, lam_g_out, lam_x_out):
+    """The interior point's approximate optimum from the primal point z0: (FOUND, f,
+    iterations) with the point and its multipliers (CasADi's signs: lam_g > 0 where a row is
+    at its upper limit, lam_x > 0 at an upper bound) written into z_out, lam_g_out and
+    lam_x_out; or (NOT_FOUND, 0.0, iterations) where it does not converge in `max_iter`
+    iterations (or a step fails); or (EVALUATION_FAILED, ...) where an evaluation failed
+    (kkt_kernels.evaluate). Only numbers come back (kkt_kernels.solve says why)."""
+    n, m = len(z0), len(lbg)
+    free = lbx < ubx
+    has_lx, has_ux = free & np.isfinite(lbx), free & np.isfinite(ubx)
+    equal = (lbg == ubg) & np.isfinite(lbg)
+    slack = ~equal & (np.isfinite(lbg) | np.isfinite(ubg))
+    has_ls, has_us = slack & np.isfinite(lbg), slack & np.isfinite(ubg)
+    fv, rows_e, rows_i = np.flatnonzero(free), np.flatnonzero(equal), np.flatnonzero(slack)
+    x = np.minimum(np.maximum(z0, lbx), ubx)
+    _push(x, lbx, ubx, has_lx, has_ux)
+    y = np.zeros(m)
+    if not evaluate(address, inputs, valid, x, p, y):
+        return EVALUATION_FAILED, 0.0, 0
+    s = np.where(slack, g, 0.0)
+    _push(s, lbg, ubg, has_ls, has_us)
+    zl, zu = np.where(has_lx, 1.0, 0.0), np.where(has_ux, 1.0, 0.0)
+    vl, vu = np.where(has_ls, 1.0, 0.0), np.where(has_us, 1.0, 0.0)
+    mu, delta_last = MU_INIT, 0.0
+    filter_theta, filter_phi = np.zeros(max_iter + 1), np.zeros(max_iter + 1)
+    kept, filter_mu, theta_max, theta_min = 0, -1.0, np.inf, 0.0
+    for iteration in range(max_iter + 1):
+        if not (np.isfinite(f[0]) and np.all(np.isfinite(g)) and np.all(np.isfinite(J))
+                and np.all(np.isfinite(grad)) and np.all(np.isfinite(H))):
+            return NOT_FOUND, 0.0, iteration
+        xl, xu, sl, su = x - lbx, ubx - x, s - lbg, ubg - s
+        c = np.where(slack, g - s, np.where(equal, g - lbg, 0.0))
+        dual_x = grad + J.T @ y - zl + zu
+        dual_s = np.where(slack, -y - vl + vu, 0.0)
+        scales = _scales(y, zl, zu, vl, vu, equal | slack, has_lx, has_ux, has_ls, has_us)
+        if _error(0.0, scales, dual_x, dual_s, c, xl, xu, sl, su, zl, zu, vl, vu, free, has_lx, has_ux,
+                  has_ls, has_us) <= TOL:
+            z_out[:] = x
+            lam_g_out[:] = np.where(equal | slack, y, 0.0)
+            stationarity = grad + J.T @ lam_g_out
+            lam_x_out[:] = np.where(free, zu - zl, -stationarity)
+            return FOUND, f[0], iteration
+        if iteration == max_iter:
+            break
+        while mu > TOL / 10 and _error(mu, scales, dual_x, dual_s, c, xl, xu, sl, su, zl, zu, vl, vu, free,
+                                       has_lx, has_ux, has_ls, has_us) <= KAPPA_EPS * mu:
+            mu = max(TOL / 10, min(KAPPA_MU * mu, mu ** THETA_MU))
+        # the barrier's gradient (r_x, r_s) and curvature (sigma_x, sigma_s) in x and the slacks
+        sigma_x, r_x = np.zeros(n), grad + J.T @ y
+        _barrier_terms(xl, xu, zl, zu, has_lx, has_ux, mu, sigma_x, r_x)
+        sigma_s, r_s = np.zeros(m), np.where(slack, -y, 0.0)
+        _barrier_terms(sl, su, vl, vu, has_ls, has_us, mu, sigma_s, r_s)
+        ok, dx, dy, ds, delta_used, delta_last = _step(H, J, sigma_x, sigma_s, r_x, r_s, c, fv, rows_e, rows_i,
+                                                       delta_last, False)
+        if not ok:
+            return NOT_FOUND, 0.0, iteration
+        dzl = np.where(has_lx, mu / xl - zl - zl / xl * dx, 0.0)
+        dzu = np.where(has_ux, mu / xu - zu + zu / xu * dx, 0.0)
+        dvl = np.where(has_ls, mu / sl - vl - vl / sl * ds, 0.0)
+        dvu = np.where(has_us, mu / su - vu + vu / su * ds, 0.0)
+        tau = max(0.99, 1.0 - mu)
+        alpha = min(_to_boundary(xl, dx, has_lx, tau), _to_boundary(xu, -dx, has_ux, tau),
+                    _to_boundary(sl, ds, has_ls, tau), _to_boundary(su, -ds, has_us, tau))
+        alpha_z = min(_to_boundary(zl, dzl, has_lx, tau), _to_boundary(zu, dzu, has_ux, tau),
+                      _to_boundary(vl, dvl, has_ls, tau), _to_boundary(vu, dvu, has_us, tau))
+        # Ipopt's filter line search, with its second-order corrections
+        theta = np.sum(np.abs(c))
+        phi = _barrier(f[0], mu, xl, xu, sl, su, has_lx, has_ux, has_ls, has_us)
+        slope = np.dot(r_x - J.T @ y, dx) + np.dot(r_s + np.where(slack, y, 0.0), ds)
+        if iteration == 0:
+            theta_max, theta_min = 1e4 * max(1.0, theta), 1e-4 * max(1.0, theta)
+        if mu != filter_mu:
+            kept, filter_mu = 0, mu  # a new barrier problem: its filter starts empty
+        alpha_min = _alpha_min(theta, slope, theta_min)
+        J0, H0 = J.copy(), H.copy()  # the trials' evaluations overwrite the arrays
+        x0, s0, y0 = x, s, y
+        trial_alpha, soc, soc_c, soc_theta = alpha, 0, c.copy(), theta
+        sx, ss, sy = dx, ds, dy  # the step tried: Newton's, or a second-order correction
+        while True:
+            x, s, y = x0 + trial_alpha * sx, s0 + trial_alpha * ss, y0 + trial_alpha * sy
+            if not evaluate(address, inputs, valid, x, p, y):
+                return EVALUATION_FAILED, 0.0, iteration
+            verdict, theta_t = _acceptable(f[0], g, x, s, mu, alpha, theta, phi, slope, theta_max, theta_min,
+                                           filter_theta, filter_phi, kept, lbx, ubx, lbg, ubg, equal, slack,
+                                           has_lx, has_ux, has_ls, has_us)
+            if verdict != REJECTED:
+                break
+            if soc < MAX_SOC and (soc > 0 or theta_t >= theta) and (soc == 0 or theta_t <= 0.99 * soc_theta):
+                # a second-order correction: the step again, for the rows' values at the trial
+                soc_c = trial_alpha * soc_c + np.where(slack, g - s, np.where(equal, g - lbg, 0.0))
+                soc, soc_theta = soc + 1, theta_t
+                ok, sx, sy, ss, _, _ = _step(H0, J0, sigma_x, sigma_s, r_x, r_s, soc_c, fv, rows_e, rows_i,
+                                             delta_used, True)
+                if ok:
+                    trial_alpha = min(_to_boundary(xl, sx, has_lx, tau), _to_boundary(xu, -sx, has_ux, tau),
+                                      _to_boundary(sl, ss, has_ls, tau), _to_boundary(su, -ss, has_us, tau))
+                    continue
+            soc = MAX_SOC  # back to Newton's step, shorter
+            sx, ss, sy = dx, ds, dy
+            alpha *= 0.5
+            trial_alpha = alpha
+            if alpha < alpha_min:
+                return NOT_FOUND, 0.0, iteration  # Ipopt would restore feasibility: Ipopt's business
+        if verdict == H_TYPE and kept < len(filter_theta):
+            filter_theta[kept], filter_phi[kept] = (1.0 - GAMMA_THETA) * theta, phi - GAMMA_PHI * theta
+            kept += 1
+        zl, zu = zl + alpha_z * dzl, zu + alpha_z * dzu
+        vl, vu = vl + alpha_z * dvl, vu + alpha_z * dvu
+        _safeguard(zl, x - lbx, has_lx, mu)
+        _safeguard(zu, ubx - x, has_ux, mu)
+        _safeguard(vl, s - lbg, has_ls, mu)
+        _safeguard(vu, ubg - s, has_us, mu)
+    return NOT_FOUND, 0.0, max_iter
+
+
+@njit(cache=True)
+def _push(v, lower, upper, has_lower, has_upper):
+    """In place: each value at least BOUND_PUSH (relative, and of the interval) inside its
+    finite bounds (Ipopt's bound_push and bound_frac)."""
+    for j in range(len(v)):
+        width = upper[j] - lower[j] if has_lower[j] and has_upper[j] else np.inf
+        if has_lower[j]:
+            v[j] = max(v[j], lower[j] + min(BOUND_PUSH * max(1.0, abs(lower[j])), BOUND_PUSH * width))
+        if has_upper[j]:
+            v[j] = min(v[j], upper[j] - min(BOUND_PUSH * max(1.0, abs(upper[j])), BOUND_PUSH * width))
+
+
+@njit(cache=True)
+def _barrier_terms(lower, upper, z_lower, z_upper, has_lower, has_upper, mu, sigma, r):
+    """In place: the barrier's primal-dual curvature (z / distance) into sigma, and its gradient
+    (-mu / distance to a lower bound, +mu / distance to an upper one) into r."""
+    for j in range(len(sigma)):
+        if has_lower[j]:
+            sigma[j] += z_lower[j] / lower[j]
+            r[j] -= mu / lower[j]
+        if has_upper[j]:
+            sigma[j] += z_upper[j] / upper[j]
+            r[j] += mu / upper[j]
+
+
+@njit(cache=True)
+def _scales(y, zl, zu, vl, vu, rows, has_lx, has_ux, has_ls, has_us):
+    """Ipopt's scaling of the dual error (s_d) and of the complementarity (s_c): the mean size
+    of the multipliers, against S_MAX."""
+    bounds = np.sum(np.abs(zl)) + np.sum(np.abs(zu)) + np.sum(np.abs(vl)) + np.sum(np.abs(vu))
+    n_bounds = np.sum(has_lx) + np.sum(has_ux) + np.sum(has_ls) + np.sum(has_us)
+    n_rows = np.sum(rows)
+    s_d = max(S_MAX, (np.sum(np.abs(y)) + bounds) / max(1, n_rows + n_bounds)) / S_MAX
+    s_c = max(S_MAX, bounds / max(1, n_bounds)) / S_MAX
+    return np.array([s_d, s_c])
+
+
+@njit(cache=True)
+def _error(mu, scales, dual_x, dual_s, c, xl, xu, sl, su, zl, zu, vl, vu, free, has_lx, has_ux, has_ls, has_us):
+    """The optimality error of the barrier problem for `mu` (0: of the NLP), scaled as Ipopt's."""
+    dual = 0.0
+    for j in range(len(dual_x)):
+        if free[j]:
+            dual = max(dual, abs(dual_x[j]))
+    dual = max(dual, np.max(np.abs(dual_s)) if len(dual_s) else 0.0)
+    complementarity = 0.0
+    for j in range(len(xl)):
+        if has_lx[j]:
+            complementarity = max(complementarity, abs(xl[j] * zl[j] - mu))
+        if has_ux[j]:
+            complementarity = max(complementarity, abs(xu[j] * zu[j] - mu))
+    for i in range(len(sl)):
+        if has_ls[i]:
+            complementarity = max(complementarity, abs(sl[i] * vl[i] - mu))
+        if has_us[i]:
+            complementarity = max(complementarity, abs(su[i] * vu[i] - mu))
+    primal = np.max(np.abs(c)) if len(c) else 0.0
+    return max(dual / scales[0], primal, complementarity / scales[1])
+
+
+@njit(cache=True)
+def _step(H, J, sigma_x, sigma_s, r_x, r_s, c, fv, rows_e, rows_i, delta_last, fixed):
+    """Newton's step on the primal-dual equations, the slacks and their multipliers eliminated:
+    (W + Sx + Ji' Ss Ji + delta I) dx + Je' dy_e = -r_x - Ji' (Ss c_i + r_s), Je dx = -c_e, in the
+    free variables, the equalities by their null space; delta the least of Ipopt's sequence
+    that makes the reduced matrix positive definite, or delta_last itself where `fixed` (a
+    second-order correction, on the matrix of its step). (ok, dx, dy, ds, delta, delta_last)."""
+    n, m = J.shape[1], J.shape[0]
+    nf, me = len(fv), len(rows_e)
+    dx, dy, ds = np.zeros(n), np.zeros(m), np.zeros(m)
+    M = np.zeros((nf, nf))
+    rhs = np.zeros(nf)
+    for a in range(nf):
+        rhs[a] = -r_x[fv[a]]
+        for b in range(nf):
+            M[a, b] = H[fv[a], fv[b]]
+        M[a, a] += sigma_x[fv[a]]
+    for i in rows_i:
+        w = sigma_s[i] * c[i] + r_s[i]
+        for a in range(nf):
+            Ja = J[i, fv[a]]
+            rhs[a] -= Ja * w
+            for b in range(nf):
+                M[a, b] += Ja * sigma_s[i] * J[i, fv[b]]
+    if nf == 0:
+        return me == 0, dx, dy, ds, 0.0, delta_last
+    particular = np.zeros(nf)
+    if me:
+        A = np.zeros((me, nf))
+        for e in range(me):
+            for a in range(nf):
+                A[e, a] = J[rows_e[e], fv[a]]
+        u, sv, vt = np.linalg.svd(A, full_matrices=True)
+        if me > nf or sv[me - 1] <= 1e-12 * max(1.0, sv[0]):
+            return False, dx, dy, ds, 0.0, delta_last  # dependent equalities: Ipopt's business
+        target = np.zeros(me)
+        for e in range(me):
+            target[e] = -c[rows_e[e]]
+        particular = np.ascontiguousarray(vt[:me].T) @ ((np.ascontiguousarray(u.T) @ target) / sv[:me])
+        Z = np.ascontiguousarray(vt[me:].T)
+    else:
+        Z = np.eye(nf)
+    reduced = Z.T @ M @ Z
+    reduced_rhs = Z.T @ (rhs - M @ particular)
+    delta = delta_last if fixed else 0.0
+    while True:
+        shifted = 0.5 * (reduced + reduced.T) + delta * np.eye(reduced.shape[0])
+        try:
+            L = np.linalg.cholesky(shifted)
+            break
+        except Exception:  # not positive definite: a larger shift (Ipopt's inertia correction)
+            if fixed:
+                return False, dx, dy, ds, delta, delta_last
+            if delta == 0.0:
+                delta = DELTA_FIRST if delta_last == 0.0 else max(DELTA_MIN, delta_last / 3.0)
+            else:
+                delta *= 100.0 if delta_last == 0.0 else 8.0
+            if delta > DELTA_MAX:
+                return False, dx, dy, ds, delta, delta_last
+    if delta > 0.0 and not fixed:
+        delta_last = delta
+    w = np.linalg.solve(L.T, np.linalg.solve(L, reduced_rhs)) if reduced.shape[0] else np.zeros(0)
+    step = particular + Z @ w
+    for a in range(nf):
+        M[a, a] += delta
+    if me:
+        multipliers = np.linalg.lstsq(A.T, rhs - M @ step, rcond=1e-12)[0]
+        for e in range(me):
+            dy[rows_e[e]] = multipliers[e]
+    for a in range(nf):
+        dx[fv[a]] = step[a]
+    for i in rows_i:
+        ds[i] = np.dot(J[i], dx) + c[i]
+        dy[i] = sigma_s[i] * ds[i] + r_s[i]
+    ok = np.all(np.isfinite(dx)) and np.all(np.isfinite(dy)) and np.all(np.isfinite(ds))
+    return ok, dx, dy, ds, delta, delta_last
+
+
+@njit(cache=True)
+def _alpha_min(theta, slope, theta_min) -> float:
+    """The shortest step the line search tries (Ipopt's alpha_min)."""
+    if slope >= 0.0:
+        return GAMMA_ALPHA * GAMMA_THETA
+    smallest = min(GAMMA_THETA, GAMMA_PHI * theta / -slope)
+    if theta <= theta_min:
+        smallest = min(smallest, DELTA_SWITCH * theta ** S_THETA / (-slope) ** S_PHI)
+    return GAMMA_ALPHA * smallest
+
+
+@njit(cache=True)
+def _acceptable(f, g, x, s, mu, alpha, theta, phi, slope, theta_max, theta_min, filter_theta, filter_phi, kept,
+                lbx, ubx, lbg, ubg, equal, slack, has_lx, has_ux, has_ls, has_us):
+    """The trial point's verdict (REJECTED, F_TYPE: enough decrease of the barrier objective
+    where the switching condition holds, H_TYPE: enough decrease of either measure otherwise)
+    and its infeasibility, by Ipopt's filter rules."""
+    theta_t = 0.0
+    for i in range(len(g)):
+        if slack[i]:
+            theta_t += abs(g[i] - s[i])
+        elif equal[i]:
+            theta_t += abs(g[i] - lbg[i])
+    phi_t = _barrier(f, mu, x - lbx, ubx - x, s - lbg, ubg - s, has_lx, has_ux, has_ls, has_us)
+    if not (np.isfinite(phi_t) and np.isfinite(theta_t)) or theta_t > theta_max:
+        return REJECTED, theta_t
+    for k in range(kept):
+        if theta_t >= filter_theta[k] and phi_t >= filter_phi[k]:
+            return REJECTED, theta_t
+    margin = 10.0 * np.finfo(np.float64).eps * max(1.0, abs(phi))
+    switching = slope < 0.0 and alpha * (-slope) ** S_PHI > DELTA_SWITCH * theta ** S_THETA
+    if theta <= theta_min and switching:
+        return (F_TYPE if phi_t - phi - margin <= ETA_PHI * alpha * slope else REJECTED), theta_t
+    if theta_t <= (1.0 - GAMMA_THETA) * theta or phi_t <= phi - GAMMA_PHI * theta + margin:
+        return H_TYPE, theta_t
+    return REJECTED, theta_t
+
+
+@njit(cache=True)
+def _to_boundary(distance, step, has, tau) -> float:
+    """The longest step (at most 1) that leaves each of `distance` at least (1 - tau) of itself."""
+    alpha = 1.0
+    for j in range(len(distance)):
+        if has[j] and step[j] < 0.0:
+            alpha = min(alpha, -tau * distance[j] / step[j])
+    return alpha
+
+
+@njit(cache=True)
+def _barrier(f, mu, xl, xu, sl, su, has_lx, has_ux, has_ls, has_us) -> float:
+    """The barrier objective f - mu sum(log(distance to each finite bound)); inf outside."""
+    logs = _log_sum(xl, has_lx) + _log_sum(xu, has_ux) + _log_sum(sl, has_ls) + _log_sum(su, has_us)
+    return f - mu * logs
+
+
+@njit(cache=True)
+def _log_sum(distance, has) -> float:
+    """sum(log(distance)) over the finite bounds; -inf where one is not inside."""
+    total = 0.0
+    for j in range(len(distance)):
+        if has[j]:
+            if not distance[j] > 0.0:
+                return -np.inf
+            total += np.log(distance[j])
+    return total
+
+
+@njit(cache=True)
+def _safeguard(z, distance, has, mu):
+    """In place: each bound multiplier within KAPPA_SIGMA of mu / distance (Ipopt's)."""
+    for j in range(len(z)):
+        if has[j]:
+            z[j] = max(min(z[j], KAPPA_SIGMA * mu / distance[j]), mu / (KAPPA_SIGMA * distance[j]))

@@ -1,0 +1,150 @@
+"""The compiled interior-point solve (sizing/interior_kernels.py, through kkt.ActiveSetNewton.interior)
+against analytic minima and against Ipopt alone."""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from trenchopt.sizing.kkt import ActiveSetNewton
+from trenchopt.sizing.problem import INTERIOR_STATUS, SizingProblem
+
+from sizing_studies import reference
+from test_kkt import _interrupting, _toy_newton
+
+INF = np.inf
+
+
+def _newton(f, g, n: int = 2) -> tuple[ActiveSetNewton, ca.SX]:
+    x, p = ca.SX.sym("x", n), ca.SX.sym("p", 1)
+    return ActiveSetNewton({"x": x, "p": p, "f": f(x), "g": g(x)})
+
+
+@pytest.mark.parametrize("f, g, lbx, ubx, lbg, ubg, z0, expected, lam_g, lam_x", [
+    # min (x0 - 2)^2 + (x1 - 1)^2, x0 + x1 <= 1: (1, 0), lam_g = 2
+    (lambda x: (x[0] - 2) ** 2 + (x[1] - 1) ** 2, lambda x: x[0] + x[1], [-5, -5], [5, 5], [-INF], [1.0],
+     [0.0, 0.0], [1.0, 0.0], [2.0], [0.0, 0.0]),
+    # min x0^2 + x1^2, x0 + x1 = 1, x0 >= 0.7: (0.7, 0.3), lam_g = -0.6, lam_x0 = -0.8 (a lower bound)
+    (lambda x: x[0] ** 2 + x[1] ** 2, lambda x: x[0] + x[1], [0.7, -5], [5, 5], [1.0], [1.0],
+     [3.0, -2.0], [0.7, 0.3], [-0.6], [-0.8, 0.0]),
+    # min -(x0 + x1), x0^2 + x1^2 <= 2: (1, 1), lam_g = 0.5 (a curved row)
+    (lambda x: -(x[0] + x[1]), lambda x: x[0] ** 2 + x[1] ** 2, [-5, -5], [5, 5], [-INF], [2.0],
+     [0.0, -1.0], [1.0, 1.0], [0.5], [0.0, 0.0]),
+    # min -x0^2 + x1^2, x0 + x1 >= -10, -1 <= x0 <= 2: concave in x0 (the Hessian regularised), (2, 0),
+    # lam_x0 = 4 (an upper bound)
+    (lambda x: -x[0] ** 2 + x[1] ** 2, lambda x: x[0] + x[1], [-1, -5], [2, 5], [-10.0], [INF],
+     [1.0, 3.0], [2.0, 0.0], [0.0], [4.0, 0.0]),
+])
+def test_the_interior_point_reaches_analytic_minima(f, g, lbx, ubx, lbg, ubg, z0, expected, lam_g, lam_x):
+    """Put on its active set by Newton, the point and its multipliers (CasADi's signs) are the
+    analytic ones to 1e-10; its iterations are the interior point's and Newton's."""
+    newton = _newton(f, g)
+    found = newton.interior(np.array(z0, float), np.array(lbx, float), np.array(ubx, float), np.array(lbg, float),
+                            np.array(ubg, float), np.zeros(1))
+    assert found is not None
+    assert np.allclose(found.z, expected, rtol=0, atol=1e-10)
+    assert np.allclose(found.lam_g, lam_g, rtol=0, atol=1e-9)
+    assert np.allclose(found.lam_x, lam_x, rtol=0, atol=1e-9)
+    assert 3 <= found.iterations <= 40
+
+
+def test_the_interior_point_gives_up_on_an_infeasible_problem():
+    """x0 + x1 >= 3 in the box [0, 1]^2: no point, no answer (Ipopt's business: it proves it)."""
+    newton = _newton(lambda x: x[0] ** 2 + x[1], lambda x: x[0] + x[1])
+    assert newton.interior(np.array([0.5, 0.5]), np.zeros(2), np.ones(2), np.array([3.0]), np.array([INF]),
+                           np.zeros(1)) is None
+
+
+def test_an_interrupt_inside_an_interior_evaluation_is_raised_and_the_next_solve_solves(capfd):
+    """A KeyboardInterrupt raised in the model's evaluation during the interior point ends it with
+    that KeyboardInterrupt, nothing printed; the next solve reaches the analytic minimum (1, 0)."""
+    newton, args = _toy_newton()
+    z0, _, _, lbx, ubx, lbg, ubg, p = args
+    evaluate, calls = newton._call, []
+
+    def interrupted():
+        calls.append(1)
+        if len(calls) == 5:
+            raise KeyboardInterrupt
+        evaluate()
+    newton._call = interrupted
+    with pytest.raises(KeyboardInterrupt):
+        newton.interior(z0, lbx, ubx, lbg, ubg, p)
+    assert len(calls) == 5
+    found = newton.interior(z0, lbx, ubx, lbg, ubg, p)
+    assert found is not None and np.allclose(found.z, [1.0, 0.0], rtol=0, atol=1e-10)
+    assert capfd.readouterr().err == ""
+
+
+def test_a_ctrl_c_pending_as_the_interior_point_calls_back_is_raised():
+    """A SIGINT delivered as the compiled interior point calls back (simulated with
+    PyErr_SetInterrupt from compiled code just before the callback) is raised, not lost."""
+    newton, args = _toy_newton()
+    z0, _, _, lbx, ubx, lbg, ubg, p = args
+    callback = newton._address
+    interrupting = _interrupting(callback)
+    newton._address = interrupting.address
+    with pytest.raises(KeyboardInterrupt):
+        newton.interior(z0, lbx, ubx, lbg, ubg, p)
+    newton._address = callback
+    found = newton.interior(z0, lbx, ubx, lbg, ubg, p)
+    assert found is not None and np.allclose(found.z, [1.0, 0.0], rtol=0, atol=1e-10)
+
+
+@pytest.mark.parametrize("fixed", [{"m": 15, "n": 10}, {"m": 12, "n": 6}, {"m": 8, "n": 4}])
+def test_interior_solves_of_the_sizing_problem_equal_ipopt_alone(fixed):
+    """The reference study at an integer choice, from the optimum of another choice (as a front's
+    next point or a branch-and-bound leaf starts) with C_T and e_c moved by up to 10 % and the
+    drum radius boxed: every interior solve of a feasible choice verifies and has the optimum Ipopt alone (no Newton,
+    no interior point) finds from the study's cold start, to 1e-8 in mass;
+    where Ipopt proves a choice infeasible, none verifies."""
+    study = reference()
+    problem, ipopt = SizingProblem(study), SizingProblem(study, newton=False)
+    other = problem.solve({"mass": 1.0}, fixed={"m": 10, "n": 8})
+    assert other.success
+    columns = [problem.param_names.index(k) for k in ("C_T", "e_c")]
+    rng = np.random.default_rng(5)
+    R = study.variables["R"]
+    solved = 0
+    for _ in range(10):
+        p = problem.p0.copy()
+        p[columns] *= 1.0 + rng.uniform(-0.1, 0.1, len(columns))
+        box = {"R": (R.lower, R.lower + rng.uniform(0.5, 1.0) * (R.upper - R.lower))}
+        p_full = np.concatenate([p, problem._weights({"mass": 1.0})])
+        lbz, ubz = problem.bounds(fixed, box, p)
+        lbg, ubg = problem._row_bounds(None)
+        found = problem._interior_from(np.clip(other.z, lbz, ubz), lbz, ubz, lbg, ubg, p_full)
+        cold = ipopt.solve({"mass": 1.0}, fixed=fixed, box=box, params=p)
+        if not cold.success:  # Ipopt proves the choice infeasible there: no point verifies
+            assert cold.status == "Infeasible_Problem_Detected" and found is None
+            continue
+        solved += 1
+        assert found is not None
+        assert found.status == INTERIOR_STATUS and found.method == "interior+newton"
+        assert found.f == pytest.approx(cold.f, rel=1e-8)
+    assert solved >= 5
+
+
+def test_solve_takes_a_fixed_choice_newton_cannot_to_the_interior_point_and_a_relaxation_to_ipopt():
+    """SizingProblem.solve from the optimum of (m, n) = (10, 8), C_T and e_c moved by up to 10 %
+    and R boxed, at (12, 6): Newton's active set does not settle, and the interior point (not
+    Ipopt) solves each to Ipopt alone's optimum (to 1e-8); a relaxation, whose m and n are flat,
+    goes to Ipopt as before (where the interior point leaves them would decide the branching)."""
+    study = reference()
+    problem, ipopt = SizingProblem(study), SizingProblem(study, newton=False)
+    other = problem.solve({"mass": 1.0}, fixed={"m": 10, "n": 8})
+    columns = [problem.param_names.index(k) for k in ("C_T", "e_c")]
+    rng = np.random.default_rng(5)
+    R = study.variables["R"]
+    methods = []
+    for _ in range(6):
+        p = problem.p0.copy()
+        p[columns] *= 1.0 + rng.uniform(-0.1, 0.1, len(columns))
+        box = {"R": (R.lower, R.lower + rng.uniform(0.5, 1.0) * (R.upper - R.lower))}
+        found = problem.solve({"mass": 1.0}, fixed={"m": 12, "n": 6}, box=box, params=p, start=other)
+        cold = ipopt.solve({"mass": 1.0}, fixed={"m": 12, "n": 6}, box=box, params=p)
+        assert found.success and cold.success and found.f == pytest.approx(cold.f, rel=1e-8)
+        methods.append(found.method)
+        relaxed = problem.solve({"mass": 1.0}, box={**box, "m": (11, 13), "n": (5, 7)}, params=p, start=other)
+        assert relaxed.method in ("newton", "ipopt", "ipopt+newton")
+    assert methods.count("interior+newton") >= 4
