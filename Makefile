@@ -11,8 +11,8 @@ $(PY):
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 
-# after an install: the Newton kernels compiled once into numba's cache (30-40 s), not in
-# the first sizing (sizing/kkt_kernels.py)
+# after an install: the Newton and interior-point kernels compiled once into numba's cache
+# (about 50 s), not in the first sizing (sizing/kkt_kernels.py, interior_kernels.py)
 PRECOMPILE := $(PY) -c "from trenchopt.sizing.kkt_kernels import precompile; precompile()"
 
 $(STAMP): pyproject.toml | $(PY)
