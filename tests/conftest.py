@@ -74,3 +74,15 @@ def pools_started(monkeypatch):
 
     monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", Counted)
     return started
+
+
+@pytest.fixture
+def python_sigint():
+    """Python's own SIGINT handler for the test's duration: a shell starts background jobs with
+    SIGINT ignored, and Python then installs none (PyErr_SetInterrupt does nothing, a SIGINT
+    is lost), so a test that simulates a Ctrl-C needs it in place."""
+    import signal
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)

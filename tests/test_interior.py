@@ -36,22 +36,50 @@ def _newton(f, g, n: int = 2) -> tuple[ActiveSetNewton, ca.SX]:
      [1.0, 3.0], [2.0, 0.0], [0.0], [4.0, 0.0]),
 ])
 def test_the_interior_point_reaches_analytic_minima(f, g, lbx, ubx, lbg, ubg, z0, expected, lam_g, lam_x):
-    """Put on its active set by Newton, the point and its multipliers (CasADi's signs) are the
-    analytic ones to 1e-10; its iterations are the interior point's and Newton's."""
+    """The kernel alone ends within 1e-7 of the analytic point with the analytic multipliers
+    (CasADi's signs) to 1e-6; put on its active set by Newton (at most two iterations more), the
+    point and its multipliers are the analytic ones to 1e-10."""
+    from trenchopt.sizing import interior_kernels
+    from trenchopt.sizing.kkt import INTERIOR_ITERATIONS
+
     newton = _newton(f, g)
-    found = newton.interior(np.array(z0, float), np.array(lbx, float), np.array(ubx, float), np.array(lbg, float),
-                            np.array(ubg, float), np.zeros(1))
+    bounds = [np.array(v, float) for v in (lbx, ubx, lbg, ubg)]
+    z, lg, lx = np.empty(2), np.empty(1), np.empty(2)
+    status, _, iterations = interior_kernels.solve(newton._address, newton._in, newton._valid, *newton._out,
+                                                   np.array(z0, float), *bounds, np.zeros(1), INTERIOR_ITERATIONS,
+                                                   z, lg, lx)
+    assert status == interior_kernels.FOUND and iterations >= 3
+    assert np.allclose(z, expected, rtol=0, atol=1e-7)
+    assert np.allclose(lg, lam_g, rtol=0, atol=1e-6) and np.allclose(lx, lam_x, rtol=0, atol=1e-6)
+    found = newton.interior(np.array(z0, float), *bounds, np.zeros(1))
     assert found is not None
     assert np.allclose(found.z, expected, rtol=0, atol=1e-10)
     assert np.allclose(found.lam_g, lam_g, rtol=0, atol=1e-9)
     assert np.allclose(found.lam_x, lam_x, rtol=0, atol=1e-9)
-    assert 3 <= found.iterations <= 40
+    assert iterations <= found.iterations <= iterations + 2
 
 
 def test_the_interior_point_gives_up_on_an_infeasible_problem():
     """x0 + x1 >= 3 in the box [0, 1]^2: no point, no answer (Ipopt's business: it proves it)."""
     newton = _newton(lambda x: x[0] ** 2 + x[1], lambda x: x[0] + x[1])
     assert newton.interior(np.array([0.5, 0.5]), np.zeros(2), np.ones(2), np.array([3.0]), np.array([INF]),
+                           np.zeros(1)) is None
+
+
+@pytest.mark.parametrize("f, g, lbx, ubx, lbg, ubg", [
+    # an interval a few ulps wide: no start inside it
+    (lambda x: x[0] ** 2 + x[1] ** 2, lambda x: x[0] + x[1], [1.0, -5.0], [np.nextafter(1.0, 2.0), 5.0], [1.0],
+     [1.0]),
+    # values that overflow: the step is not finite
+    (lambda x: 1e300 * x[0] ** 2 + x[1] ** 2, lambda x: x[0] + x[1], [-1e12, -1e12], [1e12, 1e12], [1e10], [1e10]),
+    # crossed bounds (Ipopt calls the problem invalid)
+    (lambda x: x[0] ** 2 + x[1] ** 2, lambda x: x[0] + x[1], [1.0, -5.0], [0.0, 5.0], [-INF], [INF]),
+])
+def test_degenerate_problems_give_no_answer_and_raise_nothing(f, g, lbx, ubx, lbg, ubg):
+    """Where the interior point cannot work (Ipopt's business), it answers None; no division by
+    zero or linear-algebra error leaves the compiled kernel."""
+    newton = _newton(f, g)
+    assert newton.interior(np.array([0.5, 0.5]), *(np.array(v, float) for v in (lbx, ubx, lbg, ubg)),
                            np.zeros(1)) is None
 
 
@@ -76,7 +104,7 @@ def test_an_interrupt_inside_an_interior_evaluation_is_raised_and_the_next_solve
     assert capfd.readouterr().err == ""
 
 
-def test_a_ctrl_c_pending_as_the_interior_point_calls_back_is_raised():
+def test_a_ctrl_c_pending_as_the_interior_point_calls_back_is_raised(python_sigint):
     """A SIGINT delivered as the compiled interior point calls back (simulated with
     PyErr_SetInterrupt from compiled code just before the callback) is raised, not lost."""
     newton, args = _toy_newton()
@@ -113,7 +141,7 @@ def test_interior_solves_of_the_sizing_problem_equal_ipopt_alone(fixed):
         p_full = np.concatenate([p, problem._weights({"mass": 1.0})])
         lbz, ubz = problem.bounds(fixed, box, p)
         lbg, ubg = problem._row_bounds(None)
-        found = problem._interior_from(np.clip(other.z, lbz, ubz), lbz, ubz, lbg, ubg, p_full)
+        found = problem._interior_from(np.clip(other.z, lbz, ubz), lbz, ubz, lbg, ubg, p_full, 0.0, 0.0)
         cold = ipopt.solve({"mass": 1.0}, fixed=fixed, box=box, params=p)
         if not cold.success:  # Ipopt proves the choice infeasible there: no point verifies
             assert cold.status == "Infeasible_Problem_Detected" and found is None
@@ -147,4 +175,9 @@ def test_solve_takes_a_fixed_choice_newton_cannot_to_the_interior_point_and_a_re
         methods.append(found.method)
         relaxed = problem.solve({"mass": 1.0}, box={**box, "m": (11, 13), "n": (5, 7)}, params=p, start=other)
         assert relaxed.method in ("newton", "ipopt", "ipopt+newton")
+        # nor from a start alone (a multi-start's drums: another basin), nor in a sliver
+        for options in ({"hot": False}, {"sliver": True, "eps": {"mass": 1.01 * cold.f * problem.objective_scale[0]}}):
+            other_kind = problem.solve({"mass": 1.0}, fixed={"m": 12, "n": 6}, box=box, params=p, start=other,
+                                       **options)
+            assert other_kind.method in ("ipopt", "ipopt+newton")
     assert methods.count("interior+newton") >= 4

@@ -285,7 +285,8 @@ def test_ctrl_c_at_the_terminal_while_the_pools_server_imports_the_model(small, 
     for k in range(3):
         proc = subprocess.Popen([sys.executable, "-m", "trenchopt.cli", "pareto", str(path), "--out",
                                  str(tmp_path / f"out{k}"), "--format", "md", "--workers", "2"],
-                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                                preexec_fn=_default_sigint)
         deadline = time.monotonic() + 60
         while _forkserver_of(proc.pid) is None and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.002)

@@ -231,7 +231,8 @@ def test_an_interrupt_inside_an_evaluation_leaves_the_compiled_re_solve_and_the_
 
 
 @pytest.mark.parametrize("hook", ["trenchopt's", "another"])
-def test_a_ctrl_c_pending_as_the_compiled_re_solve_calls_back_is_raised_not_lost(monkeypatch, capfd, hook):
+def test_a_ctrl_c_pending_as_the_compiled_re_solve_calls_back_is_raised_not_lost(monkeypatch, capfd, hook,
+                                                                                  python_sigint):
     """A SIGINT that lands while the compiled re-solve computes is delivered by Python as the
     kernel next calls back into Python, before the callback's own code runs: ctypes hands that
     KeyboardInterrupt to sys.unraisablehook and returns no result. The re-solve must raise it,
@@ -263,7 +264,7 @@ def test_a_ctrl_c_pending_as_the_compiled_re_solve_calls_back_is_raised_not_lost
     assert capfd.readouterr().err == ""
 
 
-def test_an_interrupt_as_an_evaluation_begins_leaves_no_stale_values():
+def test_an_interrupt_as_an_evaluation_begins_leaves_no_stale_values(python_sigint):
     """A Ctrl-C delivered as an evaluation at new inputs calls back, before the model runs,
     must not leave the previous point's values standing for the new inputs: evaluated again
     there, f is (1 - 2)^2 + (1 - 1)^2 = 1, not the 5 of (0, 0). The interrupt is simulated with

@@ -219,7 +219,7 @@ COLUMN_NOTES = {
     "binding": ("", "the most sensitive active constraint of the scenario's optimum"),
     "active": ("", "every active constraint, most sensitive first, comma-separated"),
     "diagnosis": ("", "an infeasible scenario: the least relaxation that would cure it; a failed one: its error"),
-    "solves": ("", "solves (Ipopt, Newton re-solves, or starts verified) of the scenario's exact-integer search"),
+    "solves": ("", "solves (Ipopt, Newton re-solves, interior-point solves, or starts verified) of the scenario's exact-integer search"),
     "wall time [s]": ("s", "the scenario's wall time"),
 }
 

@@ -367,7 +367,7 @@ def solver_blocks(designs) -> list:
             words = [f"'{k}' × {v}: {STATUS_WORDS.get(k, 'an Ipopt status (see the Ipopt documentation)')}"
                      for k, v in statuses.items()]
             blocks.append(Paragraph(f"{capital(label)}: {r.solver.get('solves', '?')} solves (Ipopt, Newton "
-                                    f"re-solves, or starts verified) over {r.solver.get('nodes', '?')} nodes; "
+                                    f"re-solves, interior-point solves, or starts verified) over {r.solver.get('nodes', '?')} nodes; "
                                     + "; ".join(words) + "."))
     return blocks
 

@@ -1,7 +1,7 @@
 """A primal-dual interior-point solve of the sizing NLP, dense and compiled by numba.
 
-Where Newton on the known active set cannot take a warm re-solve (kkt.py: the active set changes
-beyond what its few changes mend, or a branch-and-bound child's box cuts the parent's point),
+Where Newton on the known active set cannot take a warm re-solve at an integer choice (kkt.py:
+the active set changes beyond what its few changes mend; problem.py says where it is used),
 the solve went to Ipopt, whose own work on a problem of ten variables and twenty rows (its
 vectors, MUMPS's factorisation, the allocations: about 180 us an iteration, 15-20 iterations
 from a warm point) is most of a front's time. This is Ipopt's method on the same formulation,
@@ -11,7 +11,12 @@ parameter from Ipopt's default, Newton's step on the primal-dual equations conde
 variables (the equalities by their null space), the Hessian regularised until its reduced part
 is positive definite (Ipopt's inertia correction), the fraction-to-the-boundary rule, and
 Ipopt's filter line search with its second-order corrections (not its restoration phase: where
-the line search fails, Ipopt solves).
+the line search fails, Ipopt solves). Other departures from Ipopt: the rows' multipliers start
+at zero (not at their least-squares values: measured, they did not bring the interior point's
+answers closer to Ipopt's), no damping of variables bounded on one side only (the sizing
+problem's are bounded on both), and the bound multipliers take their Newton step after a
+second-order correction. Compiled with numpy's error model: a division by zero gives inf or
+nan, which the checks turn into NOT_FOUND, never an exception out of the kernel.
 
 Its answer is not taken as it is: it only finds the active set and the basin, and kkt.py puts
 the point exactly on that active set by Newton and verifies it (stationarity, every row, the
@@ -38,11 +43,12 @@ S_MAX = 100.0  # the scaling of the dual and complementarity errors (Ipopt's s_m
 ETA_PHI, GAMMA_THETA, GAMMA_PHI, GAMMA_ALPHA = 1e-4, 1e-5, 1e-8, 0.05  # the filter's (Ipopt's)
 DELTA_SWITCH, S_THETA, S_PHI = 1.0, 1.1, 2.3  # its switching condition (Ipopt's)
 MAX_SOC = 4  # second-order corrections a step may try (Ipopt's)
+MIN_STEP = 1e-16  # a line search shorter than this fails (at theta = 0 Ipopt's alpha_min is 0)
 REJECTED, F_TYPE, H_TYPE = 0, 1, 2  # a trial point: rejected, accepted by the objective, by the filter
 DELTA_FIRST, DELTA_MIN, DELTA_MAX = 1e-4, 1e-20, 1e40  # the Hessian's regularisation (Ipopt's)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, max_iter,
           z_out, lam_g_out, lam_x_out):
     """The interior point's approximate optimum from the primal point z0: (FOUND, f,
@@ -65,6 +71,9 @@ def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, m
         return EVALUATION_FAILED, 0.0, 0
     s = np.where(slack, g, 0.0)
     _push(s, lbg, ubg, has_ls, has_us)
+    if not (_inside(x - lbx, has_lx) and _inside(ubx - x, has_ux) and _inside(s - lbg, has_ls)
+            and _inside(ubg - s, has_us)):
+        return NOT_FOUND, 0.0, 0  # an interval too narrow to start inside (a few ulps): Ipopt's business
     zl, zu = np.where(has_lx, 1.0, 0.0), np.where(has_ux, 1.0, 0.0)
     vl, vu = np.where(has_ls, 1.0, 0.0), np.where(has_us, 1.0, 0.0)
     mu, delta_last = MU_INIT, 0.0
@@ -126,9 +135,9 @@ def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, m
             x, s, y = x0 + trial_alpha * sx, s0 + trial_alpha * ss, y0 + trial_alpha * sy
             if not evaluate(address, inputs, valid, x, p, y):
                 return EVALUATION_FAILED, 0.0, iteration
-            verdict, theta_t = _acceptable(f[0], g, x, s, mu, alpha, theta, phi, slope, theta_max, theta_min,
-                                           filter_theta, filter_phi, kept, lbx, ubx, lbg, ubg, equal, slack,
-                                           has_lx, has_ux, has_ls, has_us)
+            verdict, theta_t, augment = _acceptable(f[0], g, x, s, mu, alpha, theta, phi, slope, theta_max,
+                                                    theta_min, filter_theta, filter_phi, kept, lbx, ubx, lbg, ubg,
+                                                    equal, slack, has_lx, has_ux, has_ls, has_us)
             if verdict != REJECTED:
                 break
             if soc < MAX_SOC and (soc > 0 or theta_t >= theta) and (soc == 0 or theta_t <= 0.99 * soc_theta):
@@ -147,7 +156,7 @@ def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, m
             trial_alpha = alpha
             if alpha < alpha_min:
                 return NOT_FOUND, 0.0, iteration  # Ipopt would restore feasibility: Ipopt's business
-        if verdict == H_TYPE and kept < len(filter_theta):
+        if augment and kept < len(filter_theta):
             filter_theta[kept], filter_phi[kept] = (1.0 - GAMMA_THETA) * theta, phi - GAMMA_PHI * theta
             kept += 1
         zl, zu = zl + alpha_z * dzl, zu + alpha_z * dzu
@@ -159,7 +168,7 @@ def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, m
     return NOT_FOUND, 0.0, max_iter
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _push(v, lower, upper, has_lower, has_upper):
     """In place: each value at least BOUND_PUSH (relative, and of the interval) inside its
     finite bounds (Ipopt's bound_push and bound_frac)."""
@@ -171,7 +180,7 @@ def _push(v, lower, upper, has_lower, has_upper):
             v[j] = min(v[j], upper[j] - min(BOUND_PUSH * max(1.0, abs(upper[j])), BOUND_PUSH * width))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _barrier_terms(lower, upper, z_lower, z_upper, has_lower, has_upper, mu, sigma, r):
     """In place: the barrier's primal-dual curvature (z / distance) into sigma, and its gradient
     (-mu / distance to a lower bound, +mu / distance to an upper one) into r."""
@@ -184,7 +193,7 @@ def _barrier_terms(lower, upper, z_lower, z_upper, has_lower, has_upper, mu, sig
             r[j] += mu / upper[j]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _scales(y, zl, zu, vl, vu, rows, has_lx, has_ux, has_ls, has_us):
     """Ipopt's scaling of the dual error (s_d) and of the complementarity (s_c): the mean size
     of the multipliers, against S_MAX."""
@@ -196,7 +205,7 @@ def _scales(y, zl, zu, vl, vu, rows, has_lx, has_ux, has_ls, has_us):
     return np.array([s_d, s_c])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _error(mu, scales, dual_x, dual_s, c, xl, xu, sl, su, zl, zu, vl, vu, free, has_lx, has_ux, has_ls, has_us):
     """The optimality error of the barrier problem for `mu` (0: of the NLP), scaled as Ipopt's."""
     dual = 0.0
@@ -219,7 +228,7 @@ def _error(mu, scales, dual_x, dual_s, c, xl, xu, sl, su, zl, zu, vl, vu, free, 
     return max(dual / scales[0], primal, complementarity / scales[1])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _step(H, J, sigma_x, sigma_s, r_x, r_s, c, fv, rows_e, rows_i, delta_last, fixed):
     """Newton's step on the primal-dual equations, the slacks and their multipliers eliminated:
     (W + Sx + Ji' Ss Ji + delta I) dx + Je' dy_e = -r_x - Ji' (Ss c_i + r_s), Je dx = -c_e, in the
@@ -245,12 +254,16 @@ def _step(H, J, sigma_x, sigma_s, r_x, r_s, c, fv, rows_e, rows_i, delta_last, f
                 M[a, b] += Ja * sigma_s[i] * J[i, fv[b]]
     if nf == 0:
         return me == 0, dx, dy, ds, 0.0, delta_last
+    if not (np.all(np.isfinite(M)) and np.all(np.isfinite(rhs)) and np.all(np.isfinite(c))):
+        return False, dx, dy, ds, 0.0, delta_last
     particular = np.zeros(nf)
     if me:
         A = np.zeros((me, nf))
         for e in range(me):
             for a in range(nf):
                 A[e, a] = J[rows_e[e], fv[a]]
+        if not np.all(np.isfinite(A)):
+            return False, dx, dy, ds, 0.0, delta_last
         u, sv, vt = np.linalg.svd(A, full_matrices=True)
         if me > nf or sv[me - 1] <= 1e-12 * max(1.0, sv[0]):
             return False, dx, dy, ds, 0.0, delta_last  # dependent equalities: Ipopt's business
@@ -263,6 +276,8 @@ def _step(H, J, sigma_x, sigma_s, r_x, r_s, c, fv, rows_e, rows_i, delta_last, f
         Z = np.eye(nf)
     reduced = Z.T @ M @ Z
     reduced_rhs = Z.T @ (rhs - M @ particular)
+    if not (np.all(np.isfinite(reduced)) and np.all(np.isfinite(reduced_rhs))):
+        return False, dx, dy, ds, 0.0, delta_last  # (overflow: every linear-algebra call below needs finite input)
     delta = delta_last if fixed else 0.0
     while True:
         shifted = 0.5 * (reduced + reduced.T) + delta * np.eye(reduced.shape[0])
@@ -282,10 +297,15 @@ def _step(H, J, sigma_x, sigma_s, r_x, r_s, c, fv, rows_e, rows_i, delta_last, f
         delta_last = delta
     w = np.linalg.solve(L.T, np.linalg.solve(L, reduced_rhs)) if reduced.shape[0] else np.zeros(0)
     step = particular + Z @ w
+    if not np.all(np.isfinite(step)):
+        return False, dx, dy, ds, delta, delta_last
     for a in range(nf):
         M[a, a] += delta
     if me:
-        multipliers = np.linalg.lstsq(A.T, rhs - M @ step, rcond=1e-12)[0]
+        residual = rhs - M @ step
+        if not np.all(np.isfinite(residual)):
+            return False, dx, dy, ds, delta, delta_last
+        multipliers = np.linalg.lstsq(A.T, residual, rcond=1e-12)[0]
         for e in range(me):
             dy[rows_e[e]] = multipliers[e]
     for a in range(nf):
@@ -297,7 +317,7 @@ def _step(H, J, sigma_x, sigma_s, r_x, r_s, c, fv, rows_e, rows_i, delta_last, f
     return ok, dx, dy, ds, delta, delta_last
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _alpha_min(theta, slope, theta_min) -> float:
     """The shortest step the line search tries (Ipopt's alpha_min)."""
     if slope >= 0.0:
@@ -305,15 +325,16 @@ def _alpha_min(theta, slope, theta_min) -> float:
     smallest = min(GAMMA_THETA, GAMMA_PHI * theta / -slope)
     if theta <= theta_min:
         smallest = min(smallest, DELTA_SWITCH * theta ** S_THETA / (-slope) ** S_PHI)
-    return GAMMA_ALPHA * smallest
+    return max(GAMMA_ALPHA * smallest, MIN_STEP)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _acceptable(f, g, x, s, mu, alpha, theta, phi, slope, theta_max, theta_min, filter_theta, filter_phi, kept,
                 lbx, ubx, lbg, ubg, equal, slack, has_lx, has_ux, has_ls, has_us):
     """The trial point's verdict (REJECTED, F_TYPE: enough decrease of the barrier objective
-    where the switching condition holds, H_TYPE: enough decrease of either measure otherwise)
-    and its infeasibility, by Ipopt's filter rules."""
+    where the switching condition holds, H_TYPE: enough decrease of either measure otherwise),
+    its infeasibility, and whether an accepted point augments the filter (unless both the
+    switching condition and the Armijo condition hold), by Ipopt's filter rules."""
     theta_t = 0.0
     for i in range(len(g)):
         if slack[i]:
@@ -322,20 +343,30 @@ def _acceptable(f, g, x, s, mu, alpha, theta, phi, slope, theta_max, theta_min, 
             theta_t += abs(g[i] - lbg[i])
     phi_t = _barrier(f, mu, x - lbx, ubx - x, s - lbg, ubg - s, has_lx, has_ux, has_ls, has_us)
     if not (np.isfinite(phi_t) and np.isfinite(theta_t)) or theta_t > theta_max:
-        return REJECTED, theta_t
+        return REJECTED, theta_t, False
     for k in range(kept):
         if theta_t >= filter_theta[k] and phi_t >= filter_phi[k]:
-            return REJECTED, theta_t
+            return REJECTED, theta_t, False
     margin = 10.0 * np.finfo(np.float64).eps * max(1.0, abs(phi))
     switching = slope < 0.0 and alpha * (-slope) ** S_PHI > DELTA_SWITCH * theta ** S_THETA
+    armijo = phi_t - phi - margin <= ETA_PHI * alpha * slope
     if theta <= theta_min and switching:
-        return (F_TYPE if phi_t - phi - margin <= ETA_PHI * alpha * slope else REJECTED), theta_t
+        return (F_TYPE if armijo else REJECTED), theta_t, False
     if theta_t <= (1.0 - GAMMA_THETA) * theta or phi_t <= phi - GAMMA_PHI * theta + margin:
-        return H_TYPE, theta_t
-    return REJECTED, theta_t
+        return H_TYPE, theta_t, not (switching and armijo)
+    return REJECTED, theta_t, False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def _inside(distance, has) -> bool:
+    """Every finite bound's distance positive."""
+    for j in range(len(distance)):
+        if has[j] and not distance[j] > 0.0:
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
 def _to_boundary(distance, step, has, tau) -> float:
     """The longest step (at most 1) that leaves each of `distance` at least (1 - tau) of itself."""
     alpha = 1.0
@@ -345,14 +376,14 @@ def _to_boundary(distance, step, has, tau) -> float:
     return alpha
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _barrier(f, mu, xl, xu, sl, su, has_lx, has_ux, has_ls, has_us) -> float:
     """The barrier objective f - mu sum(log(distance to each finite bound)); inf outside."""
     logs = _log_sum(xl, has_lx) + _log_sum(xu, has_ux) + _log_sum(sl, has_ls) + _log_sum(su, has_us)
     return f - mu * logs
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _log_sum(distance, has) -> float:
     """sum(log(distance)) over the finite bounds; -inf where one is not inside."""
     total = 0.0
@@ -364,7 +395,7 @@ def _log_sum(distance, has) -> float:
     return total
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _safeguard(z, distance, has, mu):
     """In place: each bound multiplier within KAPPA_SIGMA of mu / distance (Ipopt's)."""
     for j in range(len(z)):

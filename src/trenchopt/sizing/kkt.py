@@ -159,8 +159,9 @@ class ActiveSetNewton:
         from the primal point z0, put exactly on its active set by Newton, or None (then solve
         with Ipopt)."""
         t0 = time.perf_counter()
-        if len(z0) != self.n or len(lbg) != self.m or len(p) != self._n_p:
-            return None
+        if (len(z0) != self.n or len(lbg) != self.m or len(p) != self._n_p or not np.all(lbx <= ubx)
+                or not np.all(lbg <= ubg)):
+            return None  # (crossed bounds: Ipopt reports the problem invalid)
         f, g, J, grad, H = self._out
         z, lam_g, lam_x = np.empty(self.n), np.empty(self.m), np.empty(self.n)
         arrays = _arrays(lbx, ubx, lbg, ubg, p)
@@ -192,8 +193,16 @@ class ActiveSetNewton:
 
 def _arrays(*arrays) -> tuple[np.ndarray, ...]:
     """Each array as the compiled solve takes it (float, contiguous, writable: a read-only array
-    would be another type to numba, compiled afresh)."""
-    return tuple(np.require(a, dtype=float, requirements=("C", "W")) for a in arrays)
+    would be another type to numba, compiled afresh); one that is so already as it is (what
+    np.require returns too, at a fifth of its cost: a front passes some 4,000 a run)."""
+    return tuple(a if _as_taken(a) else np.require(a, dtype=float, requirements=("C", "W")) for a in arrays)
+
+
+def _as_taken(a) -> bool:
+    return type(a) is np.ndarray and a.dtype == _FLOAT and a.flags.c_contiguous and a.flags.writeable
+
+
+_FLOAT = np.dtype(float)
 
 
 _failure = threading.local()  # .error: the exception of this thread's last callback, until read

@@ -510,7 +510,7 @@ class SizingProblem:
             # (the interior point's and Ipopt's differ; on the exact reference front the
             # tie-breaking T_act then differed at 22 of 50 points)
             if np.all(lbz[self._integer_columns] == ubz[self._integer_columns]):
-                interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"])
+                interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0, evaluated)
                 if interior is not None:
                     return interior
             warm = False
@@ -565,10 +565,11 @@ class SizingProblem:
         return NLPSolution(kkt.z, kkt.lam_g, kkt.lam_x, kkt.f, NEWTON_STATUS, True, kkt.iterations,
                            time.perf_counter() - t0, method="newton", callback_time=self._kkt().eval_time - evaluated)
 
-    def _interior_from(self, x0: np.ndarray, lbz, ubz, lbg, ubg, p) -> NLPSolution | None:
+    def _interior_from(self, x0: np.ndarray, lbz, ubz, lbg, ubg, p, t0: float, evaluated: float) -> NLPSolution | None:
         """The compiled interior point's optimum from x0, put exactly on its active set by
-        Newton and verified (ActiveSetNewton.interior), or None (then Ipopt)."""
-        t0, evaluated = time.perf_counter(), self._kkt().eval_time
+        Newton and verified (ActiveSetNewton.interior), or None (then Ipopt). t0, evaluated: when
+        the solve began and the model's time until then (its times include the Newton tried
+        before, as an Ipopt solve's do)."""
         found = self._kkt().interior(x0, lbz, ubz, lbg, ubg, p)
         check_interrupted()
         if found is None:
