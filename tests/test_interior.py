@@ -10,7 +10,7 @@ from trenchopt.sizing.kkt import ActiveSetNewton
 from trenchopt.sizing.problem import INTERIOR_STATUS, SizingProblem
 
 from sizing_studies import reference
-from test_kkt import _interrupting, _toy_newton
+from test_kkt import _interrupted_at, _interrupting, _toy_newton
 
 INF = np.inf
 
@@ -88,14 +88,7 @@ def test_an_interrupt_inside_an_interior_evaluation_is_raised_and_the_next_solve
     that KeyboardInterrupt, nothing printed; the next solve reaches the analytic minimum (1, 0)."""
     newton, args = _toy_newton()
     z0, _, _, lbx, ubx, lbg, ubg, p = args
-    evaluate, calls = newton._call, []
-
-    def interrupted():
-        calls.append(1)
-        if len(calls) == 5:
-            raise KeyboardInterrupt
-        evaluate()
-    newton._call = interrupted
+    calls = _interrupted_at(newton, 5)
     with pytest.raises(KeyboardInterrupt):
         newton.interior(z0, lbx, ubx, lbg, ubg, p)
     assert len(calls) == 5

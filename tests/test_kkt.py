@@ -192,6 +192,20 @@ def _toy_newton():
                     np.array([1.0]), np.zeros(1))
 
 
+def _interrupted_at(newton, k: int) -> list:
+    """Make `newton`'s k-th evaluation of the model (CasADi's call) raise KeyboardInterrupt, the
+    others evaluate; returns the list of calls made (one entry each)."""
+    evaluate, calls = newton._call, []
+
+    def interrupted():
+        calls.append(1)
+        if len(calls) == k:
+            raise KeyboardInterrupt
+        evaluate()
+    newton._call = interrupted
+    return calls
+
+
 @pytest.mark.parametrize("upper, expected", [(3.0, [2.0, 1.0]), (np.inf, [2.0, 1.0]), (1.5, [1.5, 1.0]),
                                              (1.0, [1.0, 1.0])])
 def test_following_a_widening_bound_ends_at_the_analytic_minimum(upper, expected):
@@ -213,14 +227,7 @@ def test_an_interrupt_inside_an_evaluation_leaves_the_compiled_re_solve_and_the_
     and the next solve starts afresh and reaches the analytic minimum (1, 0) of
     min (x0 - 2)^2 + (x1 - 1)^2, x0 + x1 <= 1."""
     newton, args = _toy_newton()
-    evaluate, calls = newton._call, []
-
-    def interrupted():
-        calls.append(1)
-        if len(calls) == 2:
-            raise KeyboardInterrupt
-        evaluate()
-    newton._call = interrupted
+    calls = _interrupted_at(newton, 2)
     with pytest.raises(KeyboardInterrupt):
         newton.solve(*args)
     assert len(calls) == 2
