@@ -40,14 +40,10 @@ def test_the_interior_point_reaches_analytic_minima(f, g, lbx, ubx, lbg, ubg, z0
     (CasADi's signs) to 1e-6; put on its active set by Newton (at most two iterations more), the
     point and its multipliers are the analytic ones to 1e-10."""
     from trenchopt.sizing import interior_kernels
-    from trenchopt.sizing.kkt import INTERIOR_ITERATIONS
 
     newton = _newton(f, g)
     bounds = [np.array(v, float) for v in (lbx, ubx, lbg, ubg)]
-    z, lg, lx = np.empty(2), np.empty(1), np.empty(2)
-    status, _, iterations = interior_kernels.solve(newton._address, newton._in, newton._valid, *newton._out,
-                                                   np.array(z0, float), *bounds, np.zeros(1), INTERIOR_ITERATIONS,
-                                                   z, lg, lx)
+    status, z, lg, lx, iterations = _kernel(newton, np.array(z0, float), *bounds)
     assert status == interior_kernels.FOUND and iterations >= 3
     assert np.allclose(z, expected, rtol=0, atol=1e-7)
     assert np.allclose(lg, lam_g, rtol=0, atol=1e-6) and np.allclose(lx, lam_x, rtol=0, atol=1e-6)
@@ -60,10 +56,39 @@ def test_the_interior_point_reaches_analytic_minima(f, g, lbx, ubx, lbg, ubg, z0
 
 
 def test_the_interior_point_gives_up_on_an_infeasible_problem():
-    """x0 + x1 >= 3 in the box [0, 1]^2: no point, no answer (Ipopt's business: it proves it)."""
+    """x0 + x1 >= 3 in the box [0, 1]^2: no point, no answer (Ipopt's business: it proves it),
+    the kernel's own verdict too (not only Newton's, which no point could pass)."""
+    from trenchopt.sizing import interior_kernels
+
     newton = _newton(lambda x: x[0] ** 2 + x[1], lambda x: x[0] + x[1])
-    assert newton.interior(np.array([0.5, 0.5]), np.zeros(2), np.ones(2), np.array([3.0]), np.array([INF]),
-                           np.zeros(1)) is None
+    bounds = (np.zeros(2), np.ones(2), np.array([3.0]), np.array([INF]))
+    assert _kernel(newton, np.array([0.5, 0.5]), *bounds)[0] == interior_kernels.NOT_FOUND
+    assert newton.interior(np.array([0.5, 0.5]), *bounds, np.zeros(1)) is None
+
+
+def _kernel(newton: ActiveSetNewton, z0, lbx, ubx, lbg, ubg):
+    """interior_kernels.solve alone (no Newton after it) on `newton`'s NLP, p = 0: (status, z,
+    lam_g, lam_x, iterations)."""
+    from trenchopt.sizing import interior_kernels
+    from trenchopt.sizing.kkt import INTERIOR_ITERATIONS
+
+    z, lam_g, lam_x = np.empty(newton.n), np.empty(newton.m), np.empty(newton.n)
+    status, _, iterations = interior_kernels.solve(newton._address, newton._in, newton._valid, *newton._out, z0,
+                                                   lbx, ubx, lbg, ubg, np.zeros(1), INTERIOR_ITERATIONS, z, lam_g,
+                                                   lam_x)
+    return status, z, lam_g, lam_x, iterations
+
+
+def _moved_cases(problem: SizingProblem, count: int):
+    """`count` cases (p, box) of the reference study: C_T and e_c moved by up to 10 % at random,
+    the drum radius boxed to a random lower part of its range (the same cases every run)."""
+    columns = [problem.param_names.index(k) for k in ("C_T", "e_c")]
+    rng = np.random.default_rng(5)
+    R = problem.study.variables["R"]
+    for _ in range(count):
+        p = problem.p0.copy()
+        p[columns] *= 1.0 + rng.uniform(-0.1, 0.1, len(columns))
+        yield p, {"R": (R.lower, R.lower + rng.uniform(0.5, 1.0) * (R.upper - R.lower))}
 
 
 @pytest.mark.parametrize("f, g, lbx, ubx, lbg, ubg", [
@@ -123,14 +148,8 @@ def test_interior_solves_of_the_sizing_problem_equal_ipopt_alone(fixed):
     problem, ipopt = SizingProblem(study), SizingProblem(study, newton=False)
     other = problem.solve({"mass": 1.0}, fixed={"m": 10, "n": 8})
     assert other.success
-    columns = [problem.param_names.index(k) for k in ("C_T", "e_c")]
-    rng = np.random.default_rng(5)
-    R = study.variables["R"]
     solved = 0
-    for _ in range(10):
-        p = problem.p0.copy()
-        p[columns] *= 1.0 + rng.uniform(-0.1, 0.1, len(columns))
-        box = {"R": (R.lower, R.lower + rng.uniform(0.5, 1.0) * (R.upper - R.lower))}
+    for p, box in _moved_cases(problem, 10):
         p_full = np.concatenate([p, problem._weights({"mass": 1.0})])
         lbz, ubz = problem.bounds(fixed, box, p)
         lbg, ubg = problem._row_bounds(None)
@@ -154,14 +173,8 @@ def test_solve_takes_a_fixed_choice_newton_cannot_to_the_interior_point_and_a_re
     study = reference()
     problem, ipopt = SizingProblem(study), SizingProblem(study, newton=False)
     other = problem.solve({"mass": 1.0}, fixed={"m": 10, "n": 8})
-    columns = [problem.param_names.index(k) for k in ("C_T", "e_c")]
-    rng = np.random.default_rng(5)
-    R = study.variables["R"]
     methods = []
-    for _ in range(6):
-        p = problem.p0.copy()
-        p[columns] *= 1.0 + rng.uniform(-0.1, 0.1, len(columns))
-        box = {"R": (R.lower, R.lower + rng.uniform(0.5, 1.0) * (R.upper - R.lower))}
+    for p, box in _moved_cases(problem, 6):
         found = problem.solve({"mass": 1.0}, fixed={"m": 12, "n": 6}, box=box, params=p, start=other)
         cold = ipopt.solve({"mass": 1.0}, fixed={"m": 12, "n": 6}, box=box, params=p)
         assert found.success and cold.success and found.f == pytest.approx(cold.f, rel=1e-8)

@@ -84,8 +84,9 @@ def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, m
                 and np.all(np.isfinite(grad)) and np.all(np.isfinite(H))):
             return NOT_FOUND, 0.0, iteration
         xl, xu, sl, su = x - lbx, ubx - x, s - lbg, ubg - s
-        c = np.where(slack, g - s, np.where(equal, g - lbg, 0.0))
-        dual_x = grad + J.T @ y - zl + zu
+        c = _residual(g, s, lbg, equal, slack)
+        Jy = J.T @ y
+        dual_x = grad + Jy - zl + zu
         dual_s = np.where(slack, -y - vl + vu, 0.0)
         scales = _scales(y, zl, zu, vl, vu, equal | slack, has_lx, has_ux, has_ls, has_us)
         if _error(0.0, scales, dual_x, dual_s, c, xl, xu, sl, su, zl, zu, vl, vu, free, has_lx, has_ux,
@@ -101,7 +102,7 @@ def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, m
                                        has_lx, has_ux, has_ls, has_us) <= KAPPA_EPS * mu:
             mu = max(TOL / 10, min(KAPPA_MU * mu, mu ** THETA_MU))
         # the barrier's gradient (r_x, r_s) and curvature (sigma_x, sigma_s) in x and the slacks
-        sigma_x, r_x = np.zeros(n), grad + J.T @ y
+        sigma_x, r_x = np.zeros(n), grad + Jy
         _barrier_terms(xl, xu, zl, zu, has_lx, has_ux, mu, sigma_x, r_x)
         sigma_s, r_s = np.zeros(m), np.where(slack, -y, 0.0)
         _barrier_terms(sl, su, vl, vu, has_ls, has_us, mu, sigma_s, r_s)
@@ -114,14 +115,13 @@ def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, m
         dvl = np.where(has_ls, mu / sl - vl - vl / sl * ds, 0.0)
         dvu = np.where(has_us, mu / su - vu + vu / su * ds, 0.0)
         tau = max(0.99, 1.0 - mu)
-        alpha = min(_to_boundary(xl, dx, has_lx, tau), _to_boundary(xu, -dx, has_ux, tau),
-                    _to_boundary(sl, ds, has_ls, tau), _to_boundary(su, -ds, has_us, tau))
+        alpha = _primal_step(xl, xu, sl, su, dx, ds, has_lx, has_ux, has_ls, has_us, tau)
         alpha_z = min(_to_boundary(zl, dzl, has_lx, tau), _to_boundary(zu, dzu, has_ux, tau),
                       _to_boundary(vl, dvl, has_ls, tau), _to_boundary(vu, dvu, has_us, tau))
         # Ipopt's filter line search, with its second-order corrections
         theta = np.sum(np.abs(c))
         phi = _barrier(f[0], mu, xl, xu, sl, su, has_lx, has_ux, has_ls, has_us)
-        slope = np.dot(r_x - J.T @ y, dx) + np.dot(r_s + np.where(slack, y, 0.0), ds)
+        slope = np.dot(r_x - Jy, dx) + np.dot(r_s + np.where(slack, y, 0.0), ds)
         if iteration == 0:
             theta_max, theta_min = 1e4 * max(1.0, theta), 1e-4 * max(1.0, theta)
         if mu != filter_mu:
@@ -142,13 +142,12 @@ def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, m
                 break
             if soc < MAX_SOC and (soc > 0 or theta_t >= theta) and (soc == 0 or theta_t <= 0.99 * soc_theta):
                 # a second-order correction: the step again, for the rows' values at the trial
-                soc_c = trial_alpha * soc_c + np.where(slack, g - s, np.where(equal, g - lbg, 0.0))
+                soc_c = trial_alpha * soc_c + _residual(g, s, lbg, equal, slack)
                 soc, soc_theta = soc + 1, theta_t
                 ok, sx, sy, ss, _, _ = _step(H0, J0, sigma_x, sigma_s, r_x, r_s, soc_c, fv, rows_e, rows_i,
                                              delta_used, True)
                 if ok:
-                    trial_alpha = min(_to_boundary(xl, sx, has_lx, tau), _to_boundary(xu, -sx, has_ux, tau),
-                                      _to_boundary(sl, ss, has_ls, tau), _to_boundary(su, -ss, has_us, tau))
+                    trial_alpha = _primal_step(xl, xu, sl, su, sx, ss, has_lx, has_ux, has_ls, has_us, tau)
                     continue
             soc = MAX_SOC  # back to Newton's step, shorter
             sx, ss, sy = dx, ds, dy
@@ -166,6 +165,20 @@ def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, m
         _safeguard(vl, s - lbg, has_ls, mu)
         _safeguard(vu, ubg - s, has_us, mu)
     return NOT_FOUND, 0.0, max_iter
+
+
+@njit(cache=True, error_model="numpy")
+def _residual(g, s, lbg, equal, slack):
+    """Each row's departure from its equation: g - s for a row with a slack, g - lbg for an
+    equality, 0 for a row without limits."""
+    return np.where(slack, g - s, np.where(equal, g - lbg, 0.0))
+
+
+@njit(cache=True, error_model="numpy")
+def _primal_step(xl, xu, sl, su, dx, ds, has_lx, has_ux, has_ls, has_us, tau) -> float:
+    """The longest step (at most 1) along (dx, ds) that the fraction to the boundary allows."""
+    return min(_to_boundary(xl, dx, has_lx, tau), _to_boundary(xu, -dx, has_ux, tau),
+               _to_boundary(sl, ds, has_ls, tau), _to_boundary(su, -ds, has_us, tau))
 
 
 @njit(cache=True, error_model="numpy")
@@ -335,12 +348,7 @@ def _acceptable(f, g, x, s, mu, alpha, theta, phi, slope, theta_max, theta_min, 
     where the switching condition holds, H_TYPE: enough decrease of either measure otherwise),
     its infeasibility, and whether an accepted point augments the filter (unless both the
     switching condition and the Armijo condition hold), by Ipopt's filter rules."""
-    theta_t = 0.0
-    for i in range(len(g)):
-        if slack[i]:
-            theta_t += abs(g[i] - s[i])
-        elif equal[i]:
-            theta_t += abs(g[i] - lbg[i])
+    theta_t = np.sum(np.abs(_residual(g, s, lbg, equal, slack)))
     phi_t = _barrier(f, mu, x - lbx, ubx - x, s - lbg, ubg - s, has_lx, has_ux, has_ls, has_us)
     if not (np.isfinite(phi_t) and np.isfinite(theta_t)) or theta_t > theta_max:
         return REJECTED, theta_t, False

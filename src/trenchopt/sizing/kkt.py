@@ -159,9 +159,8 @@ class ActiveSetNewton:
         from the primal point z0, put exactly on its active set by Newton, or None (then solve
         with Ipopt)."""
         t0 = time.perf_counter()
-        if (len(z0) != self.n or len(lbg) != self.m or len(p) != self._n_p or not np.all(lbx <= ubx)
-                or not np.all(lbg <= ubg)):
-            return None  # (crossed bounds: Ipopt reports the problem invalid)
+        if len(z0) != self.n or len(lbg) != self.m or len(p) != self._n_p:
+            return None
         f, g, J, grad, H = self._out
         z, lam_g, lam_x = np.empty(self.n), np.empty(self.m), np.empty(self.n)
         arrays = _arrays(lbx, ubx, lbg, ubg, p)
@@ -178,7 +177,10 @@ class ActiveSetNewton:
         return exact
 
     def _solve(self, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, t0) -> NewtonResult | None:
-        """`solve` on arrays already checked and converted; t0: when the solve began."""
+        """`solve` on arrays already checked and converted; t0: when the solve began. None where
+        bounds cross (Ipopt reports such a problem invalid; no point would verify)."""
+        if not (np.all(lbx <= ubx) and np.all(lbg <= ubg)):
+            return None
         f, g, J, grad, H = self._out
         z, lam_g, lam_x = np.empty(self.n), np.empty(self.m), np.empty(self.n)
         _failure.error = None

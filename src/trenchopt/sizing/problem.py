@@ -507,8 +507,8 @@ class SizingProblem:
             # a multi-start) it may end in another basin than Ipopt's, and did (member 20 of
             # the random family). Not on a relaxation: m and n are flat there, and where an
             # interior point leaves them decides the branching and the later stage's starts
-            # (the interior point's and Ipopt's differ; on the exact reference front the
-            # tie-breaking T_act then differed at 22 of 50 points)
+            # (the interior point's and Ipopt's differ: over the 105 reference fronts 2 points
+            # came out heavier and the tie-breaking T_act differed at 802: README, Benchmarks)
             if np.all(lbz[self._integer_columns] == ubz[self._integer_columns]):
                 interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0, evaluated)
                 if interior is not None:
@@ -560,10 +560,7 @@ class SizingProblem:
             kkt = self._kkt().follow(start.z[: self.n_vars], start.lam_g, start.lam_x, lbz0, ubz0,
                                      lbz, ubz, lbg, ubg, p)
         check_interrupted()  # CasADi's function calls swallow a Ctrl-C too
-        if kkt is None:
-            return None
-        return NLPSolution(kkt.z, kkt.lam_g, kkt.lam_x, kkt.f, NEWTON_STATUS, True, kkt.iterations,
-                           time.perf_counter() - t0, method="newton", callback_time=self._kkt().eval_time - evaluated)
+        return self._verified(kkt, NEWTON_STATUS, "newton", t0, evaluated)
 
     def _interior_from(self, x0: np.ndarray, lbz, ubz, lbg, ubg, p, t0: float, evaluated: float) -> NLPSolution | None:
         """The compiled interior point's optimum from x0, put exactly on its active set by
@@ -572,11 +569,15 @@ class SizingProblem:
         before, as an Ipopt solve's do)."""
         found = self._kkt().interior(x0, lbz, ubz, lbg, ubg, p)
         check_interrupted()
+        return self._verified(found, INTERIOR_STATUS, "interior+newton", t0, evaluated)
+
+    def _verified(self, found, status: str, method: str, t0: float, evaluated: float) -> NLPSolution | None:
+        """A verified KKT point of ActiveSetNewton (None: none) as a solution: its times since t0,
+        the model's since it had taken `evaluated` seconds."""
         if found is None:
             return None
-        return NLPSolution(found.z, found.lam_g, found.lam_x, found.f, INTERIOR_STATUS, True, found.iterations,
-                           time.perf_counter() - t0, method="interior+newton",
-                           callback_time=self._kkt().eval_time - evaluated)
+        return NLPSolution(found.z, found.lam_g, found.lam_x, found.f, status, True, found.iterations,
+                           time.perf_counter() - t0, method=method, callback_time=self._kkt().eval_time - evaluated)
 
     def stationary(self, weights: Mapping[str, float], start: NLPSolution, *, fixed=None,
                    eps: Mapping[str, float] | None = None) -> NLPSolution | None:
