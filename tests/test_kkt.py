@@ -304,3 +304,10 @@ def test_an_interrupt_after_an_evaluation_finished_inside_the_callback_is_raised
         newton.solve(*args)
     found = newton.solve(*args)
     assert found is not None and np.allclose(found.z, [1.0, 0.0], rtol=0, atol=1e-12)
+
+
+def test_crossed_bounds_give_no_verified_point():
+    """A variable's lower bound above its upper one (Ipopt: an invalid problem): Newton verifies
+    no point (it had returned (0, 1), below x0's lower bound 1)."""
+    newton, (z0, lam_g0, lam_x0, _, _, lbg, ubg, p) = _toy_newton()
+    assert newton.solve(z0, lam_g0, lam_x0, np.array([1.0, -5.0]), np.array([0.0, 5.0]), lbg, ubg, p) is None
