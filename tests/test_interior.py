@@ -165,25 +165,25 @@ def test_interior_solves_of_the_sizing_problem_equal_ipopt_alone(fixed):
     assert solved >= 5
 
 
-def test_solve_takes_a_fixed_choice_newton_cannot_to_the_interior_point_and_a_relaxation_to_ipopt():
+def test_solve_takes_a_warm_solve_newton_cannot_to_the_interior_point():
     """SizingProblem.solve from the optimum of (m, n) = (10, 8), C_T and e_c moved by up to 10 %
-    and R boxed, at (12, 6): Newton's active set does not settle, and the interior point (not
-    Ipopt) solves each to Ipopt alone's optimum (to 1e-8); a relaxation, whose m and n are flat,
-    goes to Ipopt as before (where the interior point leaves them would decide the branching)."""
+    and R boxed, at (12, 6) and on the relaxation m in [11, 13], n in [5, 7]: Newton's active set
+    does not settle, and the interior point (not Ipopt) solves each to Ipopt alone's optimum
+    (cold, to 1e-8). In the relaxation m is flat (measured: Ipopt leaves it at 12.12-12.14, the
+    interior point anywhere from 11 to 13), so only the value is compared. Not from a start
+    alone (a multi-start's drums: another basin), nor in a sliver: those go to Ipopt."""
     study = reference()
     problem, ipopt = SizingProblem(study), SizingProblem(study, newton=False)
     other = problem.solve({"mass": 1.0}, fixed={"m": 10, "n": 8})
     methods = []
     for p, box in _moved_cases(problem, 6):
-        found = problem.solve({"mass": 1.0}, fixed={"m": 12, "n": 6}, box=box, params=p, start=other)
-        cold = ipopt.solve({"mass": 1.0}, fixed={"m": 12, "n": 6}, box=box, params=p)
-        assert found.success and cold.success and found.f == pytest.approx(cold.f, rel=1e-8)
-        methods.append(found.method)
-        relaxed = problem.solve({"mass": 1.0}, box={**box, "m": (11, 13), "n": (5, 7)}, params=p, start=other)
-        assert relaxed.method in ("newton", "ipopt", "ipopt+newton")
-        # nor from a start alone (a multi-start's drums: another basin), nor in a sliver
+        for where in ({"fixed": {"m": 12, "n": 6}, "box": box}, {"box": {**box, "m": (11, 13), "n": (5, 7)}}):
+            found = problem.solve({"mass": 1.0}, params=p, start=other, **where)
+            cold = ipopt.solve({"mass": 1.0}, params=p, **where)
+            assert found.success and cold.success and found.f == pytest.approx(cold.f, rel=1e-8)
+            methods.append(found.method)
         for options in ({"hot": False}, {"sliver": True, "eps": {"mass": 1.01 * cold.f * problem.objective_scale[0]}}):
             other_kind = problem.solve({"mass": 1.0}, fixed={"m": 12, "n": 6}, box=box, params=p, start=other,
                                        **options)
             assert other_kind.method in ("ipopt", "ipopt+newton")
-    assert methods.count("interior+newton") >= 4
+    assert methods.count("interior+newton") >= 9

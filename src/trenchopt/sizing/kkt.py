@@ -40,6 +40,7 @@ MAX_CHANGES = 4
 INTERIOR_ITERATIONS = 60  # of an interior-point solve (interior_kernels): Ipopt's warm ones here take 10-30
 MIN_STEP = 1 / 16  # of a path of bounds (follow): the shortest step tried
 MAX_STEPS = 8  # the solves a path may take
+RISE = 1e-9  # a path's value this much above the step's before (relative) has left the path
 
 # the compiled kernels ready when this module is (from numba's cache): a sweep's first re-solve,
 # and a Ctrl-C in it, do not wait for the loader
@@ -121,9 +122,13 @@ class ActiveSetNewton:
         becomes infinite takes its target at once (a bound gone: its multiplier too). A point
         held on a bound that widens follows it while its multiplier keeps its sign, and leaves
         it where the sign turns (a local minimum beyond the old bound), which Newton from the
-        start, at once on the wide bounds, does not reach. None where a step of MIN_STEP fails
-        or MAX_STEPS are spent (then solve with Ipopt). Its iterations are those of the steps
-        that verified."""
+        start, at once on the wide bounds, does not reach. A step whose verified point is higher
+        than the step's before has left that path (as bounds widen, the value along a path of
+        minima cannot rise): where a step lands past the minimum beyond the edge and past the
+        hump after it, the bound's multiplier has its sign again and Newton holds the point on
+        the moved bound, in the next basin; such a step fails, as one that does not verify.
+        None where a step of MIN_STEP fails or MAX_STEPS are spent (then solve with Ipopt). Its
+        iterations are those of the steps that verified."""
         t0 = time.perf_counter()
         if len(lam_g0) != self.m or len(lam_x0) != self.n or len(p) != self._n_p:
             return None
@@ -134,6 +139,7 @@ class ActiveSetNewton:
                          | ((lbx0 != lbx) & ~np.isfinite(lbx) & (lam_x < 0)), 0.0, lam_x)  # a bound gone
         if not (len(lower) or len(upper)):
             return self._solve(z, lam_g, lam_x, lbx, ubx, lbg, ubg, p, t0)
+        value = self.evaluate(z, p, lam_g)[0]  # the start's, each verified step's after
         t, step, iterations = 0.0, 0.5, 0
         for _ in range(MAX_STEPS):
             s = min(1.0, t + step)
@@ -142,12 +148,14 @@ class ActiveSetNewton:
             lo[lower] = lbx0[lower] + s * (lbx[lower] - lbx0[lower])
             hi[upper] = ubx0[upper] + s * (ubx[upper] - ubx0[upper])
             found = self._solve(z, lam_g, lam_x, lo, hi, lbg, ubg, p, t0)
+            if found is not None and found.f > value + RISE * max(1.0, abs(value)):
+                found = None  # off the path of minima: into another basin
             if found is None:
                 if step <= MIN_STEP:
                     return None
                 step *= 0.5
                 continue
-            t, step, iterations = s, 2.0 * step, iterations + found.iterations
+            t, step, iterations, value = s, 2.0 * step, iterations + found.iterations, found.f
             if t == 1.0:
                 found.iterations, found.wall_time = iterations, time.perf_counter() - t0
                 return found

@@ -165,7 +165,6 @@ class SizingProblem:
         self._tie_sources = [(self._tie_columns[ci], self._source_of("d", ci), self._source_of("R", ci))
                              for ci in range(len(self.contexts))]
         self.n_vars = len(self._columns)
-        self._integer_columns = [j for j, v in enumerate(variables) if v.integer]
 
         z = ca.SX.sym("z", self.n_vars)
         p = ca.SX.sym("p", len(self.param_names))
@@ -500,19 +499,17 @@ class SizingProblem:
             if quick is not None:
                 return quick
             # the active set changed beyond what Newton mends: the compiled interior point from
-            # the point alone where the integers are fixed, then Ipopt so (with its default
-            # barrier: measured 1.5 times as fast here as a start with the multipliers; a sliver
-            # keeps the warm start: 1.8 times slower without it). Only from a solution nearby
-            # (a warm solve), as Newton: from a made-up start (hot=False, the drums across R of
-            # a multi-start) it may end in another basin than Ipopt's, and did (member 20 of
-            # the random family). Not on a relaxation: m and n are flat there, and where an
-            # interior point leaves them decides the branching and the later stage's starts
-            # (the interior point's and Ipopt's differ: over the 105 reference fronts 2 points
-            # came out heavier and the tie-breaking T_act differed at 802: README, Benchmarks)
-            if np.all(lbz[self._integer_columns] == ubz[self._integer_columns]):
-                interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0, evaluated)
-                if interior is not None:
-                    return interior
+            # the point alone, then Ipopt so (with its default barrier: measured 1.5 times as
+            # fast here as a start with the multipliers; a sliver keeps the warm start: 1.8
+            # times slower without it). Only from a solution nearby (a warm solve), as Newton:
+            # from a made-up start (hot=False, the drums across R of a multi-start) it may end
+            # in another basin than Ipopt's, and did (member 20 of the random family). On a
+            # relaxation too, where m and n are flat and the two methods leave them at
+            # different points (the branching and the later stage's starts differ, and so may
+            # the tie-breaking T_act: README, Benchmarks)
+            interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0, evaluated)
+            if interior is not None:
+                return interior
             warm = False
         if warm:
             lam_x0 = start.lam_x
