@@ -591,7 +591,8 @@ def _same_basin(problem: SizingProblem, a: NLPSolution, b: NLPSolution) -> bool:
     if not abs(a.f - b.f) <= _tie(a.f):  # a value that is not a number matches none
         return False
     columns = [problem.index(k) for k in ("R", *integer_names(problem)) if k in problem.var_names]
-    return bool(np.allclose(a.z[columns], b.z[columns], rtol=1e-5, atol=1e-7))
+    x, y = a.z[columns], b.z[columns]
+    return bool(np.all(np.abs(x - y) <= 1e-7 + 1e-5 * np.abs(y)))  # np.allclose's test, at a tenth of its cost
 
 
 def _tie(best: float) -> float:
