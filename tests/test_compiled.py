@@ -35,9 +35,9 @@ def _libraries(cache):
 
 @needs_compiler
 def test_every_function_equals_the_interpreters_to_the_bit(cache):
-    """Newton's evaluation (f, g, J, grad, Hessian) and each reading of a result, at 200 random
-    points around the start with random multipliers; and Ipopt's solves, cold, warm and elastic:
-    the same bits compiled and interpreted."""
+    """Newton's evaluation (f, g, J, grad, Hessian), of the NLP and of the elastic NLP, and each
+    reading of a result, at 200 random points around the start with random multipliers; and
+    Ipopt's solves, cold, warm and elastic: the same bits compiled and interpreted."""
     study = reference()
     plain, fast = SizingProblem(study), SizingProblem(study)
     assert fast.compile() and fast.compiled and not plain.compiled
@@ -47,6 +47,10 @@ def test_every_function_equals_the_interpreters_to_the_bit(cache):
         z = plain.z0 * (1 + 0.2 * rng.standard_normal(plain.n_vars))
         lam = rng.standard_normal(plain._kkt().m)
         for a, b in zip(plain._kkt().evaluate(z, p, lam), fast._kkt().evaluate(z, p, lam)):
+            assert np.array_equal(a, b, equal_nan=True)
+        zs = np.concatenate([z, np.abs(rng.standard_normal(plain.n_rows))])  # the elastic NLP's, slacks too
+        lam_s = rng.standard_normal(plain._kkt(elastic=True).m)
+        for a, b in zip(plain._kkt(elastic=True).evaluate(zs, p, lam_s), fast._kkt(elastic=True).evaluate(zs, p, lam_s)):
             assert np.array_equal(a, b, equal_nan=True)
         for reading in ("_geometry", "_row_values", "_row_parameter_jacobian"):
             for a, b in zip(getattr(plain, reading).values(z, plain.p0), getattr(fast, reading).values(z, plain.p0)):

@@ -224,10 +224,12 @@ def test_a_node_inside_a_box_found_infeasible_is_not_solved_again():
 
 def test_a_child_newton_cannot_take_is_proven_infeasible_by_the_elastic_problem_alone():
     """A child of branch-and-bound that Newton does not verify from its parent's solution is
-    checked by the elastic problem first: an infeasible child costs that one solve (no Ipopt
-    solve that fails first); a feasible one then the solve it always had, Ipopt from the
-    parent's point, to its optimum (a cold solve's, to 1e-8)."""
+    checked by the elastic problem first (by the compiled interior point, from the parent's
+    point): an infeasible child costs that one solve (no Ipopt solve that fails first); a
+    feasible one then the solve it always had, Ipopt from the parent's point, to its optimum (a
+    cold solve's, to 1e-8)."""
     from trenchopt.sizing.integer import INFEASIBLE, IntegerOptimum, solve_node
+    from trenchopt.sizing.problem import INTERIOR_STATUS
 
     from sizing_studies import reference
 
@@ -244,7 +246,7 @@ def test_a_child_newton_cannot_take_is_proven_infeasible_by_the_elastic_problem_
     record = IntegerOptimum(None, {})
     child = solve_node(problem, record, parent, elastic_first=True, weights={"mass": 1.0}, box=feasible)
     assert cold.success and child.success and child.f == pytest.approx(cold.f, rel=1e-8)
-    assert record.solves == 2 and record.statuses == {"Solve_Succeeded": 2}  # the elastic check, then Ipopt
+    assert record.solves == 2 and record.statuses == {INTERIOR_STATUS: 1, "Solve_Succeeded": 1}  # check, Ipopt
 
 
 def test_a_relaxation_on_an_integer_choice_is_its_optimum_where_it_meets_its_first_order_conditions():

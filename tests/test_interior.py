@@ -187,3 +187,28 @@ def test_solve_takes_a_warm_solve_newton_cannot_to_the_interior_point():
                                        **options)
             assert other_kind.method in ("ipopt", "ipopt+newton")
     assert methods.count("interior+newton") >= 9
+
+
+def test_an_elastic_check_from_a_nearby_solution_is_the_interior_points_with_ipopts_verdict():
+    """The elastic problem (the least total relaxation of the rows) from the optimum of (m, n) =
+    (10, 8), C_T and e_c moved by up to 10 %, at boxes a branch-and-bound child has: m <= 9
+    (feasible, the relaxation zero) and production raised beyond what the box allows (a
+    relaxation needed). SizingProblem.solve takes it to the interior point on the elastic NLP
+    (not Ipopt), with Ipopt alone's verdict and least relaxation (1e-8); an elastic start (the
+    diagnosis's search) goes to Ipopt."""
+    study = reference()
+    problem, ipopt = SizingProblem(study), SizingProblem(study, newton=False)
+    other = problem.solve({"mass": 1.0}, fixed={"m": 10, "n": 8})
+    methods, verdicts = [], []
+    for p, _ in _moved_cases(problem, 4):
+        for where in ({"box": {"m": (1, 9)}}, {"box": {"m": (1, 4), "n": (1, 3)}, "eps": {"-vdot": -0.03}}):
+            found = problem.solve({"mass": 1.0}, params=p, start=other, hot=False, elastic=True, **where)
+            alone = ipopt.solve({"mass": 1.0}, params=p, start=other, hot=False, elastic=True, **where)
+            assert found.success and alone.success and found.elastic
+            assert problem.needs_relaxation(found) == ipopt.needs_relaxation(alone)
+            assert found.f == pytest.approx(alone.f, rel=1e-8, abs=1e-9)
+            methods.append(found.method)
+            verdicts.append(problem.needs_relaxation(found))
+        again = problem.solve({"mass": 1.0}, params=p, start=found, elastic=True, **where)
+        assert again.method in ("ipopt", "ipopt+newton")
+    assert methods.count("interior+newton") >= 6 and verdicts.count(True) >= 2 and verdicts.count(False) >= 2

@@ -287,8 +287,8 @@ def test_a_chains_last_point_finds_the_basin_its_next_neighbour_holds(monkeypatc
     in the same interval of R. With a root from that neighbour, the point equals the brute force
     (`method="enumerate"`: 27,507.35 kg, R 0.2115 m, at this same epsilon, 3/7 of the grid: the
     50-point front's point 23, where test_pareto_resume enumerates it); without one (the code
-    before), with the relaxations' warm solves on Ipopt (as before the interior point took
-    them), it was 27,564.62 kg at R 0.171 m. (With the interior point on them, the walk itself
+    before), with the relaxations' warm solves and the elastic checks on Ipopt (as before the
+    interior point took them), it was 27,564.62 kg at R 0.171 m. (With the interior point on them, the walk itself
     now reaches that basin at this point: the relaxations leave m and n elsewhere.)"""
     import trenchopt.pareto as pareto
     from trenchopt.sizing.problem import SizingProblem
@@ -301,9 +301,10 @@ def test_a_chains_last_point_finds_the_basin_its_next_neighbour_holds(monkeypatc
     monkeypatch.setattr(pareto, "_solve_point", lambda *args, neighbour=None: solve_point(*args[:5]))
     interior = SizingProblem._interior_from
 
-    def at_fixed_choices_only(self, x0, lbz, ubz, *args):
+    def at_fixed_choices_only(self, x0, lbz, ubz, *args, elastic=False):
         integers = [self.index(k) for k in ("m", "n")]
-        return interior(self, x0, lbz, ubz, *args) if np.all(lbz[integers] == ubz[integers]) else None
+        fixed = not elastic and np.all(lbz[integers] == ubz[integers])
+        return interior(self, x0, lbz, ubz, *args) if fixed else None
     monkeypatch.setattr(SizingProblem, "_interior_from", at_fixed_choices_only)
     alone = compute_front(study, ("mass", "-vdot"), 36, progress=False, refine=0)
     assert objective_value(alone.results[17], "mass") == pytest.approx(27564.62, rel=1e-6)

@@ -255,7 +255,7 @@ def test_a_warm_node_solve_stopped_at_its_limit_gives_the_unlimited_verdict(monk
     problem = SizingProblem(reference())
     start = problem.solve({"mass": 1.0}, fixed={"m": 11, "n": 12})
     # the limit is Ipopt's: the compiled interior point, which takes the feasible choice first, off
-    monkeypatch.setattr(problem, "_interior_from", lambda *args: None)
+    monkeypatch.setattr(problem, "_interior_from", lambda *args, **kw: None)
     for fixed, feasible in (({"m": 1, "n": 1}, False), ({"m": 2, "n": 3}, False), ({"m": 10, "n": 8}, True)):
         found = {}
         for limit in (None, 3):

@@ -226,6 +226,7 @@ class SizingProblem:
         self._build: Build | None = None  # the libraries' build, while it runs
         self._solver(False, False)
         self._newton: ActiveSetNewton | None = None
+        self._elastic_newton: ActiveSetNewton | None = None  # on the elastic NLP (its checks: solve)
         self.newton = newton  # warm re-solves try Newton on the active set first
         self.build_time = time.perf_counter() - t0
 
@@ -317,13 +318,16 @@ class SizingProblem:
         return ns
 
     # -- solving ---------------------------------------------------------------------------
-    def _kkt(self) -> ActiveSetNewton:
-        """Newton on the NLP's KKT conditions (warm re-solves), built on first use."""
-        if self._newton is None:
+    def _kkt(self, elastic: bool = False) -> ActiveSetNewton:
+        """Newton on the KKT conditions of the NLP (warm re-solves), or of the elastic NLP (its
+        checks from a solution nearby: ``solve``), each built on first use."""
+        if elastic and self._elastic_newton is None:
+            self._elastic_newton = ActiveSetNewton(self._elastic_nlp)
+        if not elastic and self._newton is None:
             self._newton = ActiveSetNewton(self._nlp)
         if self._build is not None:
             self._take_libraries()
-        return self._newton
+        return self._elastic_newton if elastic else self._newton
 
     def _solver(self, warm: bool, elastic: bool, max_iter: int | None = None) -> BufferedFunction:
         """Ipopt with cold or warm-start settings, on the NLP or the elastic NLP, with its default
@@ -360,7 +364,7 @@ class SizingProblem:
         if attempt > self._compile_attempt and not self.compiled:
             units = {NLP_LIBRARY: [*_oracle(self._solver(False, False)), self._kkt().parts,
                                    *(r.function for r in (*self._outputs, *self._readings().values()))],
-                     ELASTIC_LIBRARY: _oracle(self._solver(False, True))}
+                     ELASTIC_LIBRARY: [*_oracle(self._solver(False, True)), self._kkt(elastic=True).parts]}
             self._build = Build(units, start)  # an interrupt before this: tried again next time
             self._compile_attempt = attempt
         self._take_libraries(wait)
@@ -390,6 +394,7 @@ class SizingProblem:
                      for name, reading in self._readings().items()}
             outputs = [BufferedFunction(ca.external(r.function.name(), library)) for r in self._outputs]
             parts = ca.external("kkt_parts", library)
+            elastic_parts = ca.external("kkt_parts", libraries[ELASTIC_LIBRARY])
             solvers = {(False, elastic, None): self._ipopt(False, elastic, None, libraries) for elastic in (False, True)}
         except RuntimeError:  # not a library that loads: the next build compiles it again
             forget_libraries(libraries)
@@ -399,6 +404,7 @@ class SizingProblem:
         self._outputs = outputs
         self._libraries = libraries
         self._kkt().use(parts)
+        self._kkt(elastic=True).use(elastic_parts)
         self._solvers.clear()  # the others built again, on the libraries, as they are asked for
         self._solvers.update(solvers)
 
@@ -511,6 +517,18 @@ class SizingProblem:
             if interior is not None:
                 return interior
             warm = False
+        # the elastic problem from a solution nearby (a node's check from its start, which decides
+        # whether the node is infeasible): the compiled interior point on the elastic NLP first,
+        # its point verified by Newton as a regular solve's is, then Ipopt so. Over the 105
+        # reference fronts it took 552 of 577 such checks, and every point was the same (mass,
+        # m, n and T_act) as with Ipopt's. Not in a sliver, nor on rows listed (their slacks
+        # fixed at zero), nor from an elastic start (the diagnosis's search: Ipopt warm)
+        if (is_elastic and elastic is True and start is not None and not start.elastic and self.newton
+                and not sliver):
+            interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0,
+                                           self._kkt(elastic=True).eval_time, elastic=True)
+            if interior is not None:
+                return interior
         if warm:
             lam_x0 = start.lam_x
             if start.held is not None:
@@ -559,22 +577,26 @@ class SizingProblem:
         check_interrupted()  # CasADi's function calls swallow a Ctrl-C too
         return self._verified(kkt, NEWTON_STATUS, "newton", t0, evaluated)
 
-    def _interior_from(self, x0: np.ndarray, lbz, ubz, lbg, ubg, p, t0: float, evaluated: float) -> NLPSolution | None:
-        """The compiled interior point's optimum from x0, put exactly on its active set by
-        Newton and verified (ActiveSetNewton.interior), or None (then Ipopt). t0, evaluated: when
-        the solve began and the model's time until then (its times include the Newton tried
-        before, as an Ipopt solve's do)."""
-        found = self._kkt().interior(x0, lbz, ubz, lbg, ubg, p)
+    def _interior_from(self, x0: np.ndarray, lbz, ubz, lbg, ubg, p, t0: float, evaluated: float,
+                       elastic: bool = False) -> NLPSolution | None:
+        """The compiled interior point's optimum from x0 (on the elastic NLP where `elastic`),
+        put exactly on its active set by Newton and verified (ActiveSetNewton.interior), or None
+        (then Ipopt). t0, evaluated: when the solve began and the model's time until then (its
+        times include the Newton tried before, as an Ipopt solve's do)."""
+        found = self._kkt(elastic).interior(x0, lbz, ubz, lbg, ubg, p)
         check_interrupted()
-        return self._verified(found, INTERIOR_STATUS, "interior+newton", t0, evaluated)
+        return self._verified(found, INTERIOR_STATUS, "interior+newton", t0, evaluated, elastic)
 
-    def _verified(self, found, status: str, method: str, t0: float, evaluated: float) -> NLPSolution | None:
-        """A verified KKT point of ActiveSetNewton (None: none) as a solution: its times since t0,
-        the model's since it had taken `evaluated` seconds."""
+    def _verified(self, found, status: str, method: str, t0: float, evaluated: float,
+                  elastic: bool = False) -> NLPSolution | None:
+        """A verified KKT point of ActiveSetNewton (None: none; of the elastic NLP where
+        `elastic`) as a solution: its times since t0, the model's since it had taken `evaluated`
+        seconds."""
         if found is None:
             return None
         return NLPSolution(found.z, found.lam_g, found.lam_x, found.f, status, True, found.iterations,
-                           time.perf_counter() - t0, method=method, callback_time=self._kkt().eval_time - evaluated)
+                           time.perf_counter() - t0, elastic=elastic, method=method,
+                           callback_time=self._kkt(elastic).eval_time - evaluated)
 
     def stationary(self, weights: Mapping[str, float], start: NLPSolution, *, fixed=None,
                    eps: Mapping[str, float] | None = None) -> NLPSolution | None:
