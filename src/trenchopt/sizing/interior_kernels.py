@@ -1,7 +1,8 @@
 """A primal-dual interior-point solve of the sizing NLP, dense and compiled by numba.
 
-Where Newton on the known active set cannot take a warm re-solve at an integer choice (kkt.py:
-the active set changes beyond what its few changes mend; problem.py says where it is used),
+Where Newton on the known active set cannot take a warm re-solve (kkt.py: the active set
+changes beyond what its few changes mend), or a node's elastic check from a solution nearby
+(problem.py says where it is used: at integer choices, on relaxations and on the elastic NLP),
 the solve went to Ipopt, whose own work on a problem of ten variables and twenty rows (its
 vectors, MUMPS's factorisation, the allocations: about 180 us an iteration, 15-20 iterations
 from a warm point) is most of a front's time. This is Ipopt's method on the same formulation,
