@@ -99,6 +99,27 @@ def test_a_swallowed_interrupt_is_raised_by_the_next_check():
     interrupts.check()  # once only
 
 
+@pytest.mark.parametrize("strict", [False, True])
+def test_an_interrupt_a_library_catches_is_raised_by_the_next_check_on_the_command_line(monkeypatch, strict,
+                                                                                       python_sigint):
+    """A real SIGINT whose KeyboardInterrupt a library catches (as matplotlib's import of its 3D
+    toolkit does, `except Exception`, once a C extension has turned it into another error): on
+    the command line (interrupts.strict) the next check raises it; elsewhere (a notebook, whose
+    user may catch it on purpose) it is not raised a second time."""
+    monkeypatch.setattr(interrupts, "_strict", strict)
+    monkeypatch.setattr(interrupts, "_pending", False)
+    interrupts.watch()
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.5)  # delivered here, outside CasADi
+    except KeyboardInterrupt:
+        pass  # the library's catch
+    if strict:
+        with pytest.raises(KeyboardInterrupt):
+            interrupts.check()
+    interrupts.check()  # once only (nothing, where not strict)
+
+
 # -- the command line, as a user presses Ctrl-C ------------------------------------------------
 def _small_study(tmp_path, points: int = 4):
     """The reference study with its first front only (mass against production), `points` points

@@ -820,9 +820,10 @@ def main(argv=None) -> int:
     Ctrl-C into one line and exit code 130 (also where CasADi swallowed it: ``interrupts``)."""
     import shlex
 
-    from .interrupts import check as check_interrupted, received, watch
+    from .interrupts import check as check_interrupted, received, strict, watch
 
     watch()
+    strict()
     args = sys.argv[1:] if argv is None else list(argv)
     try:
         code = cli.main(args=args, prog_name="trenchopt", standalone_mode=False,

@@ -17,8 +17,10 @@ happened. The interrupt is gone and a sweep records a failed point and goes on. 
   is recorded (a checkpoint entry, a report).
 
 A SIGINT that Python itself delivers (outside CasADi) raises as always and is not remembered, so
-a notebook user who catches it is not interrupted a second time. The handler goes in only on the
-main thread and only over Python's default handler (an ignored SIGINT stays ignored).
+a notebook user who catches it is not interrupted a second time; the command line (``strict()``)
+remembers every one, so that one a library caught is raised by the next check all the same. The
+handler goes in only on the main thread and only over Python's default handler (an ignored
+SIGINT stays ignored).
 """
 from __future__ import annotations
 
@@ -42,6 +44,7 @@ def _in_casadi(frame) -> bool:
 
 
 _received = False  # a SIGINT arrived in this process (whatever became of its KeyboardInterrupt)
+_strict = False  # every SIGINT is remembered, wherever it landed (strict)
 
 
 def received() -> bool:
@@ -53,7 +56,7 @@ def received() -> bool:
 def _on_sigint(signum, frame):
     global _pending, _received
     _received = True
-    if _in_casadi(frame):
+    if _strict or _in_casadi(frame):
         _pending = True
     signal.default_int_handler(signum, frame)
 
@@ -64,6 +67,17 @@ def watch() -> None:
         return
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         signal.signal(signal.SIGINT, _on_sigint)
+
+
+def strict() -> None:
+    """Remember every SIGINT until ``check`` raises it, not only those that land in CasADi (the
+    command line, where a Ctrl-C always ends the run): a KeyboardInterrupt that a library catches
+    stops the run at the next check instead of being lost. matplotlib imports its 3D toolkit
+    inside ``except Exception``, and a Ctrl-C there, which a C extension had turned into another
+    error on its way out, left one warning on stderr and a run that went on to exit 0 (1 of 28
+    random Ctrl-Cs in one session)."""
+    global _strict
+    _strict = True
 
 
 def check() -> None:

@@ -138,7 +138,10 @@ def render_files(report: Report, formats: Sequence[str]) -> list[tuple[str, byte
 
 
 def write_files(report: Report, out_dir, formats: Sequence[str] = FORMATS) -> list[Path]:
+    from ..interrupts import check as check_interrupted
+
     files = render_files(report, formats)  # all in memory before the first file is touched
+    check_interrupted()  # a Ctrl-C that a library caught while rendering writes nothing
     out = Path(out_dir)
     return [write_bytes_atomic(out / name, data) for name, data in files]
 
