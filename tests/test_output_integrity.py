@@ -376,6 +376,9 @@ _NLP = {"z": [0.1], "lam_g": [0.0], "lam_x": [0.0], "f": 1.0, "status": "Solve_S
     (lambda e: e.update(nlp={**_NLP, "roots": [{"other_anchor": 0, "R": [0.2, 0.3], **_NLP}]}),
      "line 2: its NLP solution (nlp) is not"),
     (lambda e: e.update(nlp={**_NLP, "roots": [{"R": [0.2], **_NLP}]}), "line 2: its NLP solution (nlp) is not"),
+    (lambda e: e.update(nlp={**_NLP, "roots": [{"start": 1, **_NLP}]}), "line 2: its NLP solution (nlp) is not"),
+    (lambda e: e.update(nlp={**_NLP, "roots": [{"start": True, "R": [0.2, 0.3], **_NLP}]}),
+     "line 2: its NLP solution (nlp) is not"),
 ])
 def test_a_checkpoint_line_with_a_broken_result_is_one_line_naming_it(tmp_path, reference_study, checked, damage,
                                                                       words):

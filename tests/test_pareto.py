@@ -311,6 +311,33 @@ def test_a_chains_last_point_finds_the_basin_its_next_neighbour_holds(monkeypatc
 
 
 @pytest.mark.slow
+def test_a_point_whose_basin_crossed_the_starts_is_found_from_the_roots_carried(monkeypatch):
+    """The 34-point exact production front, point 16 (vdot >= 0.018551 m^3/s): at point 15 the
+    relaxation's lower minimum lies at m = 15, n = 5.9 (the walk's choice there, 14 x 5, in its
+    basin), and the root from the start landed in the other (m 12.1, n 6.3), which at point 16
+    is the lower one. With that root carried (integer.StartRoot), the point equals the brute force
+    at the same epsilon (`method="enumerate"`, every (m, n) from several starts); from the start's
+    basin alone (the code before) it was 27,513.50 kg."""
+    from trenchopt.sizing import integer
+    from trenchopt.sizing.solve import solve_lexicographic
+
+    study = reference().with_limits(vdot_required=0.01245)
+    front = compute_front(study, ("mass", "-vdot"), 34, progress=False, refine=0)
+    brute, _ = solve_lexicographic(study, ("mass", "-vdot"), method="enumerate", eps=front.eps[16])
+    assert objective_value(front.results[16], "mass") == pytest.approx(brute.objective_values["mass"], rel=1e-6)
+    assert brute.objective_values["mass"] == pytest.approx(27501.05, rel=1e-6)
+    root_starts = integer.root_starts
+
+    def without_the_carried_root(problem, start, *args, **kwargs):
+        starts = root_starts(problem, start, *args, **kwargs)
+        carried = start.roots.get(integer.StartRoot()) if start is not None and start.roots else None
+        return [s for s in starts if carried is None or s[0] is not carried]
+    monkeypatch.setattr(integer, "root_starts", without_the_carried_root)
+    alone = compute_front(study, ("mass", "-vdot"), 34, progress=False, refine=0)
+    assert objective_value(alone.results[16], "mass") == pytest.approx(27513.50, rel=1e-6)
+
+
+@pytest.mark.slow
 def test_a_front_on_a_dask_cluster_is_the_serial_front():
     from dask.distributed import Client, LocalCluster
 

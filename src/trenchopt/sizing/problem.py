@@ -106,7 +106,8 @@ class NLPSolution:
     # which met the problem's first-order conditions (SizingProblem.stationary)
     callback_time: float = 0.0  # of wall_time, the time spent evaluating the NLP's functions (the model)
     # the roots of the search that found it, by region of R ((lo, hi) -> NLPSolution) and by
-    # front anchor (integer.AnchorRoot(k) -> the root started from anchor k): where the next
+    # front anchor (integer.AnchorRoot(k) -> the root started from anchor k), and the root from
+    # the search's own start (integer.StartRoot() -> its solution): where the next
     # search along a front starts them (branch_and_bound); between the stages of
     # one lexicographic search also None -> the cold start's root, where R has no regions
     # (never along a front)
