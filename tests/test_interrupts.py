@@ -103,21 +103,49 @@ def test_a_swallowed_interrupt_is_raised_by_the_next_check():
 def test_an_interrupt_a_library_catches_is_raised_by_the_next_check_on_the_command_line(monkeypatch, strict,
                                                                                        python_sigint):
     """A real SIGINT whose KeyboardInterrupt a library catches (as matplotlib's import of its 3D
-    toolkit does, `except Exception`, once a C extension has turned it into another error): on
-    the command line (interrupts.strict) the next check raises it; elsewhere (a notebook, whose
-    user may catch it on purpose) it is not raised a second time."""
-    monkeypatch.setattr(interrupts, "_strict", strict)
+    toolkit does, `except Exception`, once a C extension has turned it into another error):
+    within a command-line run (interrupts.strict) the next check raises it; elsewhere (a
+    notebook, whose user may catch it on purpose) it is not raised a second time. After the
+    run, nothing is pending and the mode is as before: a later solve in the same process is
+    not interrupted by the run's Ctrl-C."""
+    import contextlib
+
     monkeypatch.setattr(interrupts, "_pending", False)
     interrupts.watch()
-    try:
+    with interrupts.strict() if strict else contextlib.nullcontext():
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.5)  # delivered here, outside CasADi
+        except KeyboardInterrupt:
+            pass  # the library's catch
+        if strict:
+            with pytest.raises(KeyboardInterrupt):
+                interrupts.check()
+        interrupts.check()  # once only (nothing, where not strict)
+        if strict:  # a Ctrl-C that ends the run, reported by the command line
+            with pytest.raises(KeyboardInterrupt):
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.5)
+    assert not interrupts._strict and not interrupts._pending
+    interrupts.check()
+
+
+def test_a_command_line_run_after_an_interrupted_one_in_the_same_process_is_not_interrupted(monkeypatch, capsys,
+                                                                                         python_sigint):
+    """trenchopt.cli.main called twice in one process (a notebook, a script): the first run is
+    interrupted (exit 130), the second, without a Ctrl-C, runs (exit 0)."""
+    from trenchopt import cli
+
+    run = cli.cli.main
+
+    def interrupted(*args, **kwargs):
         os.kill(os.getpid(), signal.SIGINT)
-        time.sleep(0.5)  # delivered here, outside CasADi
-    except KeyboardInterrupt:
-        pass  # the library's catch
-    if strict:
-        with pytest.raises(KeyboardInterrupt):
-            interrupts.check()
-    interrupts.check()  # once only (nothing, where not strict)
+        time.sleep(0.5)
+    monkeypatch.setattr(cli.cli, "main", interrupted)
+    assert cli.main(["--help"]) == cli.INTERRUPTED
+    monkeypatch.setattr(cli.cli, "main", run)
+    assert cli.main(["--help"]) == 0
+    assert not interrupts._strict and not interrupts._pending
 
 
 # -- the command line, as a user presses Ctrl-C ------------------------------------------------

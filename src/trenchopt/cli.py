@@ -823,12 +823,12 @@ def main(argv=None) -> int:
     from .interrupts import check as check_interrupted, received, strict, watch
 
     watch()
-    strict()
     args = sys.argv[1:] if argv is None else list(argv)
     try:
-        code = cli.main(args=args, prog_name="trenchopt", standalone_mode=False,
-                        obj={"command": shlex.join(["trenchopt", *args])})
-        check_interrupted()
+        with strict():
+            code = cli.main(args=args, prog_name="trenchopt", standalone_mode=False,
+                            obj={"command": shlex.join(["trenchopt", *args])})
+            check_interrupted()
     except TrenchoptError as err:
         click.echo(f"trenchopt: error: {err}", err=True)
         return err.exit_code

@@ -69,15 +69,22 @@ def watch() -> None:
         signal.signal(signal.SIGINT, _on_sigint)
 
 
-def strict() -> None:
-    """Remember every SIGINT until ``check`` raises it, not only those that land in CasADi (the
-    command line, where a Ctrl-C always ends the run): a KeyboardInterrupt that a library catches
-    stops the run at the next check instead of being lost. matplotlib imports its 3D toolkit
-    inside ``except Exception``, and a Ctrl-C there, which a C extension had turned into another
-    error on its way out, left one warning on stderr and a run that went on to exit 0 (1 of 28
-    random Ctrl-Cs in one session)."""
-    global _strict
-    _strict = True
+@contextlib.contextmanager
+def strict():
+    """Within it, remember every SIGINT until ``check`` raises it, not only those that land in
+    CasADi (a command-line run, where a Ctrl-C always ends the run): a KeyboardInterrupt that a
+    library catches stops the run at the next check instead of being lost. matplotlib imports
+    its 3D toolkit inside ``except Exception``, and a Ctrl-C there, which a C extension had
+    turned into another error on its way out, left one warning on stderr and a run that went on
+    to exit 0 (1 of 28 random Ctrl-Cs in one session). On leaving, the mode is as it was and
+    nothing is pending: the run's interrupts were its own (a later run in the same process, or a
+    notebook's solve after ``trenchopt.cli.main``, is not interrupted by them)."""
+    global _strict, _pending
+    before, _strict = _strict, True
+    try:
+        yield
+    finally:
+        _strict, _pending = before, False
 
 
 def check() -> None:

@@ -254,8 +254,9 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     if start is None:
         starts: list[tuple[NLPSolution | None, dict, object]] = [] if regions else [(None, {}, None)]
     else:
+        carried = before.get(StartRoot())  # the previous point's root from its start
         starts = [(start, {}, StartRoot()),
-                  *([(before[StartRoot()], {}, False)] if StartRoot() in before else []),
+                  *([(carried, {}, False)] if carried is not None and not np.array_equal(carried.z, start.z) else []),
                   *((before.get(AnchorRoot(k), s), {}, AnchorRoot(k)) for k, s in enumerate(extra_starts)),
                   *([(neighbour, {}, False)] if neighbour is not None else [])]
         if not regions:
@@ -555,8 +556,9 @@ def _off_region_edge(solve, problem: SizingProblem, sol: NLPSolution, region: tu
 
     Newton follows the edge as it widens to the whole range (``ActiveSetNewton.follow``: R stays
     on it while its multiplier keeps its sign, and leaves it at the local minimum beyond); where
-    that does not verify, Ipopt solves from the point (its multipliers only where Ipopt is
-    warm-started: a sliver's solve, or with Newton off; without the edge's). Newton at once on
+    that does not verify, the compiled interior point and then Ipopt solve from the point
+    (SizingProblem.solve; Ipopt with its multipliers only where it is warm-started: a sliver's
+    solve, or with Newton off; without the edge's). Newton at once on
     the whole range takes R's bound as still active and holds R on the study's own bound, and
     goes from there to another basin (R 0.239 -> 0.171 m at a point of the front with m and n
     fixed, 27,641 kg kept against the optimum's 27,521 kg at R 0.216 m, which the re-solve now

@@ -23,7 +23,8 @@ Its answer is not taken as it is: it only finds the active set and the basin, an
 the point exactly on that active set by Newton and verifies it (stationarity, every row, the
 multipliers' signs, the second-order condition), as it does Ipopt's own solutions; where the
 interior point does not converge, or Newton does not verify, Ipopt solves as before. It never
-decides that a problem is infeasible.
+decides that a problem is infeasible itself: on the elastic NLP its verified optimum is the
+least relaxation of the rows, which decides a node's feasibility as Ipopt's would (problem.py).
 
 The model is evaluated by kkt_kernels.evaluate (the same callback into CasADi's function),
 the evaluation's arrays holding f, g, J, grad f and the Hessian of f + lam'g.

@@ -15,7 +15,8 @@ Hessian of the Lagrangian positive definite on the active constraints' null spac
 not a saddle). A row that the move violates is added to the active set, a multiplier of the wrong
 sign drops its row: a few such changes are tried (a primal-dual active-set method), and when
 they do not settle, or Newton does not converge, the caller falls back to Ipopt. Newton never
-decides that a problem is infeasible: only Ipopt does.
+decides that a problem is infeasible: only Ipopt does, or the elastic problem's least relaxation
+(whose optimum may be Newton's, problem.py), as a node's check.
 
 The method is compiled by numba (kkt_kernels.solve), one call a re-solve; it calls back into
 CasADi's function (interpreted, or compiled: compiled.py) for each evaluation of the model.

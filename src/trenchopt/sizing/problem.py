@@ -498,6 +498,7 @@ class SizingProblem:
         warm = start is not None and hot and start.elastic == is_elastic
         t0 = time.perf_counter()
         evaluated = self._newton.eval_time if self._newton is not None else 0.0
+        evaluated_elastic = self._elastic_newton.eval_time if self._elastic_newton is not None else 0.0
         # in a sliver Newton is not tried first: it starts on the earlier stage's optimum, a
         # degenerate vertex, and ended there on multipliers of the wrong sign in 61 of 66
         # slivers along the exact reference front and in all of optimize's (0.8 ms each)
@@ -523,9 +524,10 @@ class SizingProblem:
         # its point verified by Newton as a regular solve's is, then Ipopt so. Over the 105
         # reference fronts it took 552 of 577 such checks, and every point was the same (mass,
         # m, n and T_act) as with Ipopt's. Not in a sliver, nor on rows listed (their slacks
-        # fixed at zero), nor from an elastic start (the diagnosis's search: Ipopt warm)
-        if (is_elastic and elastic is True and start is not None and not start.elastic and self.newton
-                and not sliver):
+        # fixed at zero), nor from an elastic start (the diagnosis's search: Ipopt warm), nor
+        # from a made-up one (the drums across R: no solution, as for a regular solve)
+        if (is_elastic and elastic is True and start is not None and start.success and not start.elastic
+                and self.newton and not sliver):
             interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0,
                                            self._kkt(elastic=True).eval_time, elastic=True)
             if interior is not None:
@@ -554,6 +556,8 @@ class SizingProblem:
         result.wall_time = time.perf_counter() - t0
         if self._newton is not None:
             result.callback_time += self._newton.eval_time - evaluated
+        if self._elastic_newton is not None:  # an elastic check's interior point, before Ipopt
+            result.callback_time += self._elastic_newton.eval_time - evaluated_elastic
         return result
 
     def newton_solve(self, weights: Mapping[str, float], start: NLPSolution, *, fixed=None, box=None,
