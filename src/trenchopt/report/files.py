@@ -21,6 +21,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from ..errors import InputError
+from ..interrupts import check as check_interrupted
 from ..jsonable import plain
 from ..storage.atomic import write_bytes_atomic
 from .data import COLUMNS, UNITS_CONVENTION, safe_text
@@ -138,8 +139,6 @@ def render_files(report: Report, formats: Sequence[str]) -> list[tuple[str, byte
 
 
 def write_files(report: Report, out_dir, formats: Sequence[str] = FORMATS) -> list[Path]:
-    from ..interrupts import check as check_interrupted
-
     files = render_files(report, formats)  # all in memory before the first file is touched
     check_interrupted()  # a Ctrl-C that a library caught while rendering writes nothing
     out = Path(out_dir)

@@ -528,8 +528,7 @@ class SizingProblem:
         # from a made-up one (the drums across R: no solution, as for a regular solve)
         if (is_elastic and elastic is True and start is not None and start.success and not start.elastic
                 and self.newton and not sliver):
-            interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0,
-                                           self._kkt(elastic=True).eval_time, elastic=True)
+            interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0, evaluated_elastic, elastic=True)
             if interior is not None:
                 return interior
         if warm:
