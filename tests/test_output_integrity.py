@@ -332,7 +332,7 @@ def test_every_refusal_names_a_flag_that_gets_past_it(tmp_path, reference_study,
                 _checkpoint(path, reference_study, resume=flag == "--resume", restart=flag == "--restart")
 
 
-@pytest.mark.parametrize("earlier", [1, 2, 3, 4, 5])
+@pytest.mark.parametrize("earlier", [1, 2, 3, 4, 5, 6])
 def test_a_checkpoint_of_an_earlier_format_is_not_resumed(tmp_path, reference_study, checked, earlier):
     """Format 1 did not record the roots from the other anchors, format 2 solved its points in
     another order (before the skeleton), format 3 gave no point a root from its neighbour on the
@@ -340,7 +340,9 @@ def test_a_checkpoint_of_an_earlier_format_is_not_resumed(tmp_path, reference_st
     them; format 4 solved on only the best of a continuous search's roots held on an edge of R
     (its m, n fixed fronts may hold the heavier points); format 5 solved the relaxations' warm
     solves by Ipopt (the interior point leaves m and n elsewhere, and the points after start
-    differently): refused, with the way past it."""
+    differently); format 6 had no roots from the intervals' roots held on an edge, and Newton
+    stepped along rounding (other relaxations, other roots carried on): refused, with the way
+    past it."""
     path = tmp_path / "checkpoint.jsonl"
     _write_lines(path, [{**_header(reference_study), "trenchopt_front": earlier}, _entry(0, checked)])
     with pytest.raises(InputError, match="records an unfinished sweep of another study or front .*--restart"):

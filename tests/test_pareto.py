@@ -16,7 +16,7 @@ from trenchopt.pareto import compute_front, objective_value
 from trenchopt.sizing.problem import built
 from trenchopt.sizing.solve import solve_lexicographic
 
-from sizing_studies import REFERENCE, reference, reference_front
+from sizing_studies import REFERENCE, ROOT, reference, reference_front
 
 
 @pytest.fixture(scope="module")
@@ -284,48 +284,77 @@ def test_a_chains_last_point_finds_the_basin_its_next_neighbour_holds(monkeypatc
     """The 36-point exact production front: its point 17 (grid point 15, vdot >= 0.018586
     m^3/s) is the last of a chain walked in the small drums' basin (R 0.171 m), and its
     neighbour, the next chain's first point, solved before it, lies in the basin of R 0.21 m,
-    in the same interval of R. With a root from that neighbour, the point equals the brute force
-    (`method="enumerate"`: 27,507.35 kg, R 0.2115 m, at this same epsilon, 3/7 of the grid: the
-    50-point front's point 23, where test_pareto_resume enumerates it); without one (the code
-    before), with the relaxations' warm solves and the elastic checks on Ipopt (as before the
-    interior point took them), it was 27,564.62 kg at R 0.171 m. (With the interior point on them, the walk itself
-    now reaches that basin at this point: the relaxations leave m and n elsewhere.)"""
+    in the same interval of R. The point equals the brute force (`method="enumerate"`:
+    27,507.35 kg, R 0.2115 m, at this same epsilon, 3/7 of the grid: the 50-point front's point
+    23, where test_pareto_resume enumerates it). It did so by the neighbour's root alone when
+    that root was added (27,564.62 kg at R 0.171 m without it); since Newton holds what only
+    rounding touches (kkt_kernels.newton_setup) the walk itself reaches that basin here, and
+    without both the neighbour's root and the falls from the intervals' edges (integer.
+    _beyond_edges) it still does. Over the 105 reference fronts the neighbour's root now changes
+    no point (the README, "Benchmarks"); this is the point it was added for."""
     import trenchopt.pareto as pareto
-    from trenchopt.sizing.problem import SizingProblem
+    from trenchopt.sizing import integer
 
     study = reference().with_limits(vdot_required=0.01245)
     front = compute_front(study, ("mass", "-vdot"), 36, progress=False, refine=0)
     assert front.eps[17]["-vdot"] == pytest.approx(-0.018586061707055276, rel=1e-12)
     assert objective_value(front.results[17], "mass") == pytest.approx(27507.35, rel=1e-6)
     solve_point = pareto._solve_point
-    monkeypatch.setattr(pareto, "_solve_point", lambda *args, neighbour=None: solve_point(*args[:5]))
-    interior = SizingProblem._interior_from
-
-    def at_fixed_choices_only(self, x0, lbz, ubz, *args, elastic=False):
-        integers = [self.index(k) for k in ("m", "n")]
-        fixed = not elastic and np.all(lbz[integers] == ubz[integers])
-        return interior(self, x0, lbz, ubz, *args) if fixed else None
-    monkeypatch.setattr(SizingProblem, "_interior_from", at_fixed_choices_only)
+    monkeypatch.setattr(pareto, "_solve_point", lambda *args, neighbour=None: solve_point(*args[:6]))
+    monkeypatch.setattr(integer, "_beyond_edges", lambda *args: [])
     alone = compute_front(study, ("mass", "-vdot"), 36, progress=False, refine=0)
-    assert objective_value(alone.results[17], "mass") == pytest.approx(27564.62, rel=1e-6)
+    assert objective_value(alone.results[17], "mass") == pytest.approx(27507.35, rel=1e-6)
 
 
 @pytest.mark.slow
-def test_a_point_whose_basin_crossed_the_starts_is_found_from_the_roots_carried(monkeypatch):
-    """The 34-point exact production front, point 16 (vdot >= 0.018551 m^3/s): at point 15 the
-    relaxation's lower minimum lies at m = 15, n = 5.9 (the walk's choice there, 14 x 5, in its
-    basin), and the root from the start landed in the other (m 12.1, n 6.3), which at point 16
-    is the lower one. With that root carried (integer.StartRoot), the point equals the brute force
-    at the same epsilon (`method="enumerate"`, every (m, n) from several starts); from the start's
-    basin alone (the code before) it was 27,513.50 kg."""
+def test_an_intervals_root_held_on_its_edge_falls_on_to_the_basin_beyond(monkeypatch):
+    """Two basins of the relaxation share the first interval of R (R near 0.17 and 0.21 m), and
+    the second interval's root is held on their shared edge (R 0.239 m). The interval's root
+    lies in the basin of 0.17 m; the fall from the edge (integer._beyond_edges) brings the other.
+    The 34-point exact front's point 16 then equals the brute force at its epsilon
+    (`method="enumerate"`, 27,501.05 kg), and the 50-point front's point 23 the 27,507.35 kg that
+    test_pareto_resume enumerates; without the falls they were 27,513.50 and 27,564.62 kg (R
+    0.171 m), with the carried root of integer.StartRoot and the neighbours' roots in place."""
     from trenchopt.sizing import integer
     from trenchopt.sizing.solve import solve_lexicographic
 
     study = reference().with_limits(vdot_required=0.01245)
     front = compute_front(study, ("mass", "-vdot"), 34, progress=False, refine=0)
     brute, _ = solve_lexicographic(study, ("mass", "-vdot"), method="enumerate", eps=front.eps[16])
-    assert objective_value(front.results[16], "mass") == pytest.approx(brute.objective_values["mass"], rel=1e-6)
     assert brute.objective_values["mass"] == pytest.approx(27501.05, rel=1e-6)
+    assert objective_value(front.results[16], "mass") == pytest.approx(brute.objective_values["mass"], rel=1e-6)
+    fifty = compute_front(study, ("mass", "-vdot"), 50, progress=False, refine=0)
+    assert objective_value(fifty.results[23], "mass") == pytest.approx(27507.35, rel=1e-6)
+    monkeypatch.setattr(integer, "_beyond_edges", lambda *args: [])
+    alone = compute_front(study, ("mass", "-vdot"), 34, progress=False, refine=0)
+    assert objective_value(alone.results[16], "mass") == pytest.approx(27513.50, rel=1e-6)
+    alone = compute_front(study, ("mass", "-vdot"), 50, progress=False, refine=0)
+    assert objective_value(alone.results[23], "mass") == pytest.approx(27564.62, rel=1e-6)
+
+
+@pytest.mark.slow
+def test_a_point_whose_basin_crossed_the_starts_is_found_from_the_roots_carried(monkeypatch):
+    """The 35-point exact production front in the benchmark's order (coarse to fine), its point
+    16 (vdot >= 0.018449 m^3/s): with the start's root carried to the next point
+    (integer.StartRoot) it weighs 27,365.95 kg (12 x 6, R 0.171 m), a design that
+    ``check`` finds feasible; without it, 27,481.77 kg (R 0.207 m), the basin the interval's
+    root is in. (There `method="enumerate"` finds 27,481.77 kg too: its starts in that
+    interval land in the basin of 0.207 m at every choice; the README, "Benchmarks".)"""
+    from trenchopt.sizing import integer
+    from trenchopt.sizing.solve import check
+
+    monkeypatch.syspath_prepend(str(ROOT / "studies"))
+    from bench_pareto import coarse_to_fine
+
+    study = reference().with_limits(vdot_required=0.01245)
+    front = compute_front(study, ("mass", "-vdot"), 35, progress=False, refine=0, order=coarse_to_fine(35))
+    point = front.results[16]
+    assert front.eps[16]["-vdot"] == pytest.approx(-0.018448763155597, rel=1e-12)
+    assert objective_value(point, "mass") == pytest.approx(27365.95, rel=1e-6)
+    design = {k: point.design[k] for k in study.variables}
+    verified = check(study, design)
+    assert verified.success and verified.outputs["vdot"] >= 0.018448763155597 * (1 - 1e-9)
+    assert verified.outputs["mass"] == pytest.approx(27365.95, rel=1e-6)
     root_starts = integer.root_starts
 
     def without_the_carried_root(problem, start, *args, **kwargs):
@@ -333,8 +362,8 @@ def test_a_point_whose_basin_crossed_the_starts_is_found_from_the_roots_carried(
         carried = start.roots.get(integer.StartRoot()) if start is not None and start.roots else None
         return [s for s in starts if carried is None or s[0] is not carried]
     monkeypatch.setattr(integer, "root_starts", without_the_carried_root)
-    alone = compute_front(study, ("mass", "-vdot"), 34, progress=False, refine=0)
-    assert objective_value(alone.results[16], "mass") == pytest.approx(27513.50, rel=1e-6)
+    alone = compute_front(study, ("mass", "-vdot"), 35, progress=False, refine=0, order=coarse_to_fine(35))
+    assert objective_value(alone.results[16], "mass") == pytest.approx(27481.77, rel=1e-6)
 
 
 @pytest.mark.slow

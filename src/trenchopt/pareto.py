@@ -643,12 +643,14 @@ def _solution_from(data: dict) -> NLPSolution:
                        success=data["success"], iterations=data["iterations"], wall_time=0.0, roots=roots)
 
 
-FORMAT = 6  # of a front's checkpoint: 2 records each point's roots from the other anchors too; 3 the
+FORMAT = 7  # of a front's checkpoint: 2 records each point's roots from the other anchors too; 3 the
 # skeleton's order (its points start from others than before: an earlier record would mix histories);
 # 4 a root from the neighbour on the other side (a chain's last point, and others: _run_chains); 5 every
 # interval's root held on an edge solved on from it (lighter points of a continuous front: the same);
 # 6 relaxations solved by the interior point too (another (m, n) among choices of equal mass, another
-# T_act at many points: the same), and the start's root carried to the next point (integer.StartRoot)
+# T_act at many points: the same), and the start's root carried to the next point (integer.StartRoot);
+# 7 roots from the intervals' roots held on an edge (integer._beyond_edges), and Newton holding what only
+# rounding touches (kkt_kernels.newton_setup): other relaxations, so other roots carried
 _ENTRY_KEYS = {"index", "kind", "eps", "result", "nlp"}  # nlp: the point's NLP solution (warm starts)
 
 

@@ -350,7 +350,7 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     # is no longer the best, and the integer optimum may lie in a basin whose relaxation is not
     # the lowest
     basins: list[tuple[NLPSolution, dict]] = []  # (root solution, its region of R)
-    for sol, region in solved:
+    for sol, region in solved + _beyond_edges(problem, node, solved, root):
         if not any(_same_basin(problem, sol, b) for b, _ in basins):
             basins.append((sol, region))
     if incumbent:  # a front's previous choice, from its own start and from the best root's basin
@@ -547,6 +547,56 @@ def _last_resort(result: IntegerOptimum, node, box: dict) -> NLPSolution:
     return sol
 
 
+def _beyond_edges(problem: SizingProblem, node, solved, box: dict) -> list[tuple[NLPSolution, dict]]:
+    """Roots on the whole range of R from each interval's root held on an edge it shares with
+    the next interval (``_edge_held``): the relaxation falls on beyond that edge, to a minimum
+    in the next interval or further on. Not where the next interval's own root is held on its
+    far edge the same way (the fall goes on past it, as that root's own does), nor where the
+    next interval has no root. Each is its own tree's root where it lands in a basin no other
+    root did (``_same_basin``), and is not kept: it is solved from its interval's root at
+    every point.
+
+    Two basins share an interval of R (R near 0.17 and 0.21 m in the first of the reference
+    study's four): the interval's root lies in one, and the interval above falls towards the
+    other, where its root is held on their shared edge. Its tree is bounded at that edge's
+    value, above the optimum, and pruned, though its leaves, freed of the edge, would fall to
+    the optimum: the exact 50-point front's point 23 weighed 27,564.62 kg (R 0.171 m) where the
+    brute force finds 27,507.35 kg (R 0.213 m) once Newton no longer stepped along rounding
+    errors (kkt_kernels.newton_setup) and the interval's root stopped landing in the other
+    basin by chance."""
+    regions = r_regions(problem)
+    at = {tuple(region["R"]): sol for sol, region in solved if region}
+    found = []
+    for k, region in enumerate(regions):
+        sol = at.get(region)
+        if sol is None:
+            continue
+        for side in (-1, 1):
+            beyond = k + side
+            if not 0 <= beyond < len(regions) or _edge_held(problem, sol, region) != side:
+                continue
+            after = at.get(regions[beyond])
+            if after is None or _edge_held(problem, after, regions[beyond]) == side:
+                continue
+            held = (problem.index("R"), problem.scaled("R", region[0]), problem.scaled("R", region[1]))
+            fall = node(replace(sol, held=held), box=box or None, root=True)
+            if fall.success:
+                found.append((fall, {}))
+    return found
+
+
+def _edge_held(problem: SizingProblem, sol: NLPSolution, region: tuple) -> int:
+    """-1 or 1 where `sol` is held on the lower or upper edge of its interval `region` of R that
+    is not the study's own bound of R, else 0."""
+    R = problem.value(sol.z, "R")
+    var = problem.study.variables["R"]
+    if R <= region[0] * (1 + EDGE) and region[0] > var.lower:
+        return -1
+    if R >= region[1] * (1 - EDGE) and region[1] < var.upper:
+        return 1
+    return 0
+
+
 def _off_region_edge(solve, problem: SizingProblem, sol: NLPSolution, region: tuple, **kw) -> NLPSolution:
     """A solution found with R held in its interval `region` (lo, hi), solved again on the whole
     range of R from its point (`solve(start, **kw)`): a point held by the interval's edge, which
@@ -565,11 +615,7 @@ def _off_region_edge(solve, problem: SizingProblem, sol: NLPSolution, region: tu
     finds). Each root of a continuous search held on an edge is solved so; from its point alone
     on the whole range, Newton left 159 Ipopt solves to the 50-point reference front with m, n
     fixed, following the edge 33 (as many as without these re-solves)."""
-    R = problem.value(sol.z, "R")
-    var = problem.study.variables["R"]
-    on_lower = R <= region[0] * (1 + EDGE) and region[0] > var.lower
-    on_upper = R >= region[1] * (1 - EDGE) and region[1] < var.upper
-    if not (on_lower or on_upper):
+    if not _edge_held(problem, sol, region):
         return sol
     held = (problem.index("R"), problem.scaled("R", region[0]), problem.scaled("R", region[1]))
     whole = solve(replace(sol, held=held), **kw)

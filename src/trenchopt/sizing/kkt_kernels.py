@@ -30,6 +30,7 @@ TOL = 1e-10  # stationarity and active rows (scaled), as Ipopt's tol
 ACTIVE = 1e-6  # |multiplier| above this (relative to the largest): the row of a start is active
 SIGN_TOL = 1e-9  # a multiplier this far on the wrong side is still zero
 MAX_NEWTON = 8
+ROUNDOFF = 1e-12  # a derivative this small against the largest of its kind is rounding (newton_setup)
 NONE, ROW, BOUND, INVALID = -1, 0, 1, -2
 CONVERGED, STEPPED, FAILED, ERROR = 1, 0, -1, -2  # of Newton's steps; ERROR: an evaluation failed
 FOUND, NOT_FOUND, EVALUATION_FAILED = 1, 0, -1  # of solve: verified, not (then Ipopt), an error
@@ -266,20 +267,31 @@ def newton_setup(free, rows, lbg, ubg, J, grad, H):
     """The active rows, their targets, and the variables that step: a free variable that
     nothing active, no curvature and no gradient touches (T_act and X1 while mass is
     minimised) makes the system singular, so it keeps its value in the step (stationarity in
-    it is checked at the end, every row by the caller)."""
+    it is checked at the end, every row by the caller). An entry below ROUNDOFF of the
+    largest of its kind (gradient, Hessian, or its row of J) touches nothing: at relaxations
+    of the exact reference front m's are 1e-18 in the Hessian (largest 0.3) and 1e-16 in
+    down_thrust.up's row (largest 2.8), rounding of terms that cancel, and the LU solve of
+    the then singular system stepped m by that rounding over a pivot of 1e-16 (0.9 of m's
+    range, and 1e15), onto rows it broke: Newton failed there, and with it the interior
+    point's optimum, which then went to Ipopt."""
     act = np.flatnonzero(rows != 0)
     target = np.empty(len(act))
     for c in range(len(act)):
         target[c] = ubg[act[c]] if rows[act[c]] == 1 else lbg[act[c]]
     n = len(free)
+    slope = ROUNDOFF * np.max(np.abs(grad)) if n else 0.0
+    curvature = ROUNDOFF * np.max(np.abs(H)) if n else 0.0
+    normal = np.zeros(len(act))
+    for c in range(len(act)):
+        normal[c] = ROUNDOFF * np.max(np.abs(J[act[c]])) if n else 0.0
     touched = np.zeros(n, np.bool_)
     for j in range(n):
-        touched[j] = grad[j] != 0.0
+        touched[j] = abs(grad[j]) > slope
         for i in range(n):
-            if H[i, j] != 0.0:
+            if abs(H[i, j]) > curvature:
                 touched[j] = True
         for c in range(len(act)):
-            if J[act[c], j] != 0.0:
+            if abs(J[act[c], j]) > normal[c]:
                 touched[j] = True
     step_vars = np.flatnonzero(free & touched)
     return act, target, step_vars
