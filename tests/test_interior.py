@@ -170,8 +170,10 @@ def test_solve_takes_a_warm_solve_newton_cannot_to_the_interior_point():
     and R boxed, at (12, 6) and on the relaxation m in [11, 13], n in [5, 7]: Newton's active set
     does not settle, and the interior point (not Ipopt) solves each to Ipopt alone's optimum
     (cold, to 1e-8). In the relaxation m is flat (measured: Ipopt leaves it at 12.12-12.14, the
-    interior point anywhere from 11 to 13), so only the value is compared. Not from a start
-    alone (a multi-start's drums: another basin), nor in a sliver: those go to Ipopt."""
+    interior point anywhere from 11 to 13), so only the value is compared. In a sliver (a later
+    lexicographic stage, held by an epsilon on the earlier objective) too, with Ipopt alone's
+    value in the same sliver; not from a start alone (a multi-start's drums: another basin),
+    which goes to Ipopt."""
     study = reference()
     problem, ipopt = SizingProblem(study), SizingProblem(study, newton=False)
     other = problem.solve({"mass": 1.0}, fixed={"m": 10, "n": 8})
@@ -182,11 +184,15 @@ def test_solve_takes_a_warm_solve_newton_cannot_to_the_interior_point():
             cold = ipopt.solve({"mass": 1.0}, params=p, **where)
             assert found.success and cold.success and found.f == pytest.approx(cold.f, rel=1e-8)
             methods.append(found.method)
-        for options in ({"hot": False}, {"sliver": True, "eps": {"mass": 1.01 * cold.f * problem.objective_scale[0]}}):
-            other_kind = problem.solve({"mass": 1.0}, fixed={"m": 12, "n": 6}, box=box, params=p, start=other,
-                                       **options)
-            assert other_kind.method in ("ipopt", "ipopt+newton")
-    assert methods.count("interior+newton") >= 9
+        choice = {"fixed": {"m": 12, "n": 6}, "box": box, "params": p}
+        at_choice = ipopt.solve({"mass": 1.0}, **choice)  # the earlier stage's optimum
+        alone = problem.solve({"mass": 1.0}, start=other, hot=False, **choice)
+        assert alone.method in ("ipopt", "ipopt+newton")
+        sliver = {"start": at_choice, "sliver": True, "eps": {"mass": 1.01 * at_choice.f * problem.objective_scale[0]}}
+        found, by_ipopt = problem.solve({"-vdot": 1.0}, **choice, **sliver), ipopt.solve({"-vdot": 1.0}, **choice, **sliver)
+        assert found.success and by_ipopt.success and found.f == pytest.approx(by_ipopt.f, rel=1e-8)
+        methods.append(found.method)
+    assert methods.count("interior+newton") >= 15  # measured: 17 of 18
 
 
 def test_an_elastic_check_from_a_nearby_solution_is_the_interior_points_with_ipopts_verdict():

@@ -196,11 +196,12 @@ def _solving(checkpoint, points: int, before: int | None = None):
     return started
 
 
-def _moments(rng, count: int, points: int):
-    """`count` moments of a sweep of `points` points (anchors included): after a random number of
-    recorded points, at least six before its end (the grid's ends are recorded right after the
-    anchors), and up to 50 ms later (a point takes 5 to 100 ms): the sweep is still solving."""
-    return [(rng.randrange(points - 6), rng.uniform(0.0, 0.05)) for _ in range(count)]
+def _moments(rng, count: int, points: int, recorded: int = 0):
+    """`count` moments of a sweep of `points` points (anchors included) that has `recorded` of
+    them: after a random number of recorded points, at least six before its end (the grid's ends
+    are recorded right after the anchors), and up to 5 ms later (a point of the walk takes 2 to
+    4 ms on the project's machine, the anchors 20 to 60): the sweep is still solving."""
+    return [(recorded + rng.randrange(max(1, points - 6 - recorded)), rng.uniform(0.0, 0.005)) for _ in range(count)]
 
 
 @pytest.fixture(scope="module")
@@ -244,8 +245,10 @@ def test_sigint_stops_pareto_at_once_and_the_sweep_resumes_to_the_same_front(sma
     path, masses = small
     out = tmp_path / "out"
     checkpoint = out / "front_mass_vs_vdot" / "checkpoint.jsonl"
-    for k, (points, delay) in enumerate(sorted(_moments(random.Random(7), 3, len(masses)))):
+    rng = random.Random(7)
+    for k in range(3):  # each moment after the points the runs before recorded (a resume reads them back at once)
         before = checkpoint.stat().st_ino if checkpoint.exists() else None
+        [(points, delay)] = _moments(rng, 1, len(masses), len(_front_masses(checkpoint)) if k else 0)
         code, seconds, err = _interrupted_run(_pareto(path, out) + (["--resume"] if k else []),
                                               _solving(checkpoint, points, before), delay)
         _assert_interrupted(code, seconds, err, (points, delay))

@@ -332,7 +332,7 @@ def test_every_refusal_names_a_flag_that_gets_past_it(tmp_path, reference_study,
                 _checkpoint(path, reference_study, resume=flag == "--resume", restart=flag == "--restart")
 
 
-@pytest.mark.parametrize("earlier", [1, 2, 3, 4, 5, 6])
+@pytest.mark.parametrize("earlier", [1, 2, 3, 4, 5, 6, 7])
 def test_a_checkpoint_of_an_earlier_format_is_not_resumed(tmp_path, reference_study, checked, earlier):
     """Format 1 did not record the roots from the other anchors, format 2 solved its points in
     another order (before the skeleton), format 3 gave no point a root from its neighbour on the
@@ -341,8 +341,8 @@ def test_a_checkpoint_of_an_earlier_format_is_not_resumed(tmp_path, reference_st
     (its m, n fixed fronts may hold the heavier points); format 5 solved the relaxations' warm
     solves by Ipopt (the interior point leaves m and n elsewhere, and the points after start
     differently); format 6 had no roots from the intervals' roots held on an edge, and Newton
-    stepped along rounding (other relaxations, other roots carried on): refused, with the way
-    past it."""
+    stepped along rounding (other relaxations, other roots carried on); format 7 solved the
+    slivers by Ipopt and carried a root from the start: refused, with the way past it."""
     path = tmp_path / "checkpoint.jsonl"
     _write_lines(path, [{**_header(reference_study), "trenchopt_front": earlier}, _entry(0, checked)])
     with pytest.raises(InputError, match="records an unfinished sweep of another study or front .*--restart"):
@@ -378,9 +378,7 @@ _NLP = {"z": [0.1], "lam_g": [0.0], "lam_x": [0.0], "f": 1.0, "status": "Solve_S
     (lambda e: e.update(nlp={**_NLP, "roots": [{"other_anchor": 0, "R": [0.2, 0.3], **_NLP}]}),
      "line 2: its NLP solution (nlp) is not"),
     (lambda e: e.update(nlp={**_NLP, "roots": [{"R": [0.2], **_NLP}]}), "line 2: its NLP solution (nlp) is not"),
-    (lambda e: e.update(nlp={**_NLP, "roots": [{"start": 1, **_NLP}]}), "line 2: its NLP solution (nlp) is not"),
-    (lambda e: e.update(nlp={**_NLP, "roots": [{"start": True, "R": [0.2, 0.3], **_NLP}]}),
-     "line 2: its NLP solution (nlp) is not"),
+    (lambda e: e.update(nlp={**_NLP, "roots": [{**_NLP}]}), "line 2: its NLP solution (nlp) is not"),
 ])
 def test_a_checkpoint_line_with_a_broken_result_is_one_line_naming_it(tmp_path, reference_study, checked, damage,
                                                                       words):

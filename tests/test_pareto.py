@@ -16,7 +16,7 @@ from trenchopt.pareto import compute_front, objective_value
 from trenchopt.sizing.problem import built
 from trenchopt.sizing.solve import solve_lexicographic
 
-from sizing_studies import REFERENCE, ROOT, reference, reference_front
+from sizing_studies import REFERENCE, reference, reference_front
 
 
 @pytest.fixture(scope="module")
@@ -314,7 +314,7 @@ def test_an_intervals_root_held_on_its_edge_falls_on_to_the_basin_beyond(monkeyp
     The 34-point exact front's point 16 then equals the brute force at its epsilon
     (`method="enumerate"`, 27,501.05 kg), and the 50-point front's point 23 the 27,507.35 kg that
     test_pareto_resume enumerates; without the falls they were 27,513.50 and 27,564.62 kg (R
-    0.171 m), with the carried root of integer.StartRoot and the neighbours' roots in place."""
+    0.171 m), the neighbours' roots in place."""
     from trenchopt.sizing import integer
     from trenchopt.sizing.solve import solve_lexicographic
 
@@ -330,40 +330,6 @@ def test_an_intervals_root_held_on_its_edge_falls_on_to_the_basin_beyond(monkeyp
     assert objective_value(alone.results[16], "mass") == pytest.approx(27513.50, rel=1e-6)
     alone = compute_front(study, ("mass", "-vdot"), 50, progress=False, refine=0)
     assert objective_value(alone.results[23], "mass") == pytest.approx(27564.62, rel=1e-6)
-
-
-@pytest.mark.slow
-def test_a_point_whose_basin_crossed_the_starts_is_found_from_the_roots_carried(monkeypatch):
-    """The 35-point exact production front in the benchmark's order (coarse to fine), its point
-    16 (vdot >= 0.018449 m^3/s): with the start's root carried to the next point
-    (integer.StartRoot) it weighs 27,365.95 kg (12 x 6, R 0.171 m), a design that
-    ``check`` finds feasible; without it, 27,481.77 kg (R 0.207 m), the basin the interval's
-    root is in. (There `method="enumerate"` finds 27,481.77 kg too: its starts in that
-    interval land in the basin of 0.207 m at every choice; the README, "Benchmarks".)"""
-    from trenchopt.sizing import integer
-    from trenchopt.sizing.solve import check
-
-    monkeypatch.syspath_prepend(str(ROOT / "studies"))
-    from bench_pareto import coarse_to_fine
-
-    study = reference().with_limits(vdot_required=0.01245)
-    front = compute_front(study, ("mass", "-vdot"), 35, progress=False, refine=0, order=coarse_to_fine(35))
-    point = front.results[16]
-    assert front.eps[16]["-vdot"] == pytest.approx(-0.018448763155597, rel=1e-12)
-    assert objective_value(point, "mass") == pytest.approx(27365.95, rel=1e-6)
-    design = {k: point.design[k] for k in study.variables}
-    verified = check(study, design)
-    assert verified.success and verified.outputs["vdot"] >= 0.018448763155597 * (1 - 1e-9)
-    assert verified.outputs["mass"] == pytest.approx(27365.95, rel=1e-6)
-    root_starts = integer.root_starts
-
-    def without_the_carried_root(problem, start, *args, **kwargs):
-        starts = root_starts(problem, start, *args, **kwargs)
-        carried = start.roots.get(integer.StartRoot()) if start is not None and start.roots else None
-        return [s for s in starts if carried is None or s[0] is not carried]
-    monkeypatch.setattr(integer, "root_starts", without_the_carried_root)
-    alone = compute_front(study, ("mass", "-vdot"), 35, progress=False, refine=0, order=coarse_to_fine(35))
-    assert objective_value(alone.results[16], "mass") == pytest.approx(27481.77, rel=1e-6)
 
 
 @pytest.mark.slow

@@ -27,7 +27,7 @@ REFINE_RESOLUTION = 0.05  # a wider gap between neighbouring front points (norma
 JUMP = 1e-3  # a gap narrower than this (of the bounded objective's span) that stays wide is a jump
 NON_DOMINANCE_RTOL = 1e-7  # objectives closer than this (relative) are equal: the solver's tolerance
 DEGENERATE_SPAN = 0.02  # an objective that changes less than this (relative) along the front: no knee
-from .sizing.integer import AnchorRoot, StartRoot
+from .sizing.integer import AnchorRoot
 from .sizing.problem import NLPSolution, built
 from .sizing.result import SizingResult
 from .sizing.solve import restated, solve_lexicographic
@@ -616,20 +616,16 @@ def _solution_data(sol: NLPSolution | None) -> dict | None:
 
 
 def _root_key_data(key) -> dict:
-    """A root's key (integer.root_starts) in a checkpoint: the other anchor's index, the start's
-    root, or the interval of R."""
+    """A root's key (integer.root_starts) in a checkpoint: the other anchor's index, or the
+    interval of R."""
     if isinstance(key, AnchorRoot):
         return {"other_anchor": key.k}
-    if isinstance(key, StartRoot):
-        return {"start": True}
     return {"R": list(key)}
 
 
 def _root_key_from(data: dict):
     if "other_anchor" in data:
         return AnchorRoot(data["other_anchor"])
-    if data.get("start"):
-        return StartRoot()
     return tuple(data["R"])
 
 
@@ -643,14 +639,15 @@ def _solution_from(data: dict) -> NLPSolution:
                        success=data["success"], iterations=data["iterations"], wall_time=0.0, roots=roots)
 
 
-FORMAT = 7  # of a front's checkpoint: 2 records each point's roots from the other anchors too; 3 the
+FORMAT = 8  # of a front's checkpoint: 2 records each point's roots from the other anchors too; 3 the
 # skeleton's order (its points start from others than before: an earlier record would mix histories);
 # 4 a root from the neighbour on the other side (a chain's last point, and others: _run_chains); 5 every
 # interval's root held on an edge solved on from it (lighter points of a continuous front: the same);
 # 6 relaxations solved by the interior point too (another (m, n) among choices of equal mass, another
 # T_act at many points: the same), and the start's root carried to the next point (integer.StartRoot);
 # 7 roots from the intervals' roots held on an edge (integer._beyond_edges), and Newton holding what only
-# rounding touches (kkt_kernels.newton_setup): other relaxations, so other roots carried
+# rounding touches (kkt_kernels.newton_setup): other relaxations, so other roots carried; 8 the slivers
+# on the interior point too, and no root carried from the start (a record of 6 or 7 may hold one)
 _ENTRY_KEYS = {"index", "kind", "eps", "result", "nlp"}  # nlp: the point's NLP solution (warm starts)
 
 
@@ -673,14 +670,12 @@ def _number(v) -> bool:
 
 
 def _root_key(root: dict) -> bool:
-    """A recorded root says where it is kept: its interval of R (two numbers), the place of its
-    anchor among the other anchors (a count), or that it is the start's root, one of these."""
-    if sum(k in root for k in ("other_anchor", "start", "R")) != 1:
+    """A recorded root says where it is kept: its interval of R (two numbers), or the place of
+    its anchor among the other anchors (a count), one of these."""
+    if sum(k in root for k in ("other_anchor", "R")) != 1:
         return False
     if "other_anchor" in root:
         k = root["other_anchor"]
         return isinstance(k, int) and not isinstance(k, bool) and k >= 0
-    if "start" in root:
-        return root["start"] is True
     R = root.get("R")
     return isinstance(R, list) and len(R) == 2 and all(v is not None and _number(v) for v in R)

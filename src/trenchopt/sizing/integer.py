@@ -47,8 +47,8 @@ class IntegerOptimum:
     retried: int = 0  # nodes that needed another start after a failed solve
     unresolved: list[dict] = field(default_factory=list)  # integer choices no start could solve
     elastic: IntegerOptimum | None = None  # the elastic search that checked a failed search (if one did)
-    roots: dict = field(default_factory=dict)  # region of R (lo, hi), None (the cold start), an
-    # AnchorRoot or the StartRoot -> its root's solution
+    roots: dict = field(default_factory=dict)  # region of R (lo, hi), None (the cold start) or an
+    # AnchorRoot -> its root's solution
     empty_regions: set = field(default_factory=set)  # regions of R whose root is infeasible (branch-and-bound)
 
     def record(self, sol: NLPSolution) -> NLPSolution:
@@ -226,15 +226,6 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     optimize on the reference study 27 -> 24 ms; both stages equal enumeration as before). An
     interval whose earlier root failed without proof is solved from the cold start, as always.
 
-    The root from the start is kept (key StartRoot()), and the next point of a front solves a
-    root from where it ended too: where two basins share an interval of R and cross between two
-    points, the start (the point before, at its optimum) lies in the one that was lower there,
-    while its root (m, n relaxed) may have landed in the other, now the lower one (the 34-point
-    exact front's point 16: 27,513.50 kg from the start's basin alone, 27,501.05 kg with it, the
-    brute force's value). Over the 105 reference fronts no point is heavier with it, and the
-    check that needs no reference (a point with at least the production of another and less
-    mass) finds none of the one it found before; the exact 50-point front 238 -> 242-248 ms.
-
     neighbour: a front's solved point on the other side of this one from `start` (for the last
     point of a chain of the sweep, the next chain's first point; which other points have one:
     pareto._run_chains): a root on the whole range from its solution, not kept. Where two
@@ -254,9 +245,7 @@ def root_starts(problem: SizingProblem, start: NLPSolution | None, extra_starts:
     if start is None:
         starts: list[tuple[NLPSolution | None, dict, object]] = [] if regions else [(None, {}, None)]
     else:
-        carried = before.get(StartRoot())  # the previous point's root from its start
-        starts = [(start, {}, StartRoot()),
-                  *([(carried, {}, False)] if carried is not None and not np.array_equal(carried.z, start.z) else []),
+        starts = [(start, {}, False),
                   *((before.get(AnchorRoot(k), s), {}, AnchorRoot(k)) for k, s in enumerate(extra_starts)),
                   *([(neighbour, {}, False)] if neighbour is not None else [])]
         if not regions:
@@ -270,12 +259,6 @@ def _in_carried_region(problem: SizingProblem, sol: NLPSolution, roots: Mapping)
         return False
     R = problem.value(sol.z, "R")
     return any(isinstance(region, tuple) and region[0] < R < region[1] for region in roots)
-
-
-@dataclass(frozen=True)
-class StartRoot:
-    """The key in IntegerOptimum.roots of the root started from the search's start (along a
-    front: the previous point's solution)."""
 
 
 @dataclass(frozen=True)
@@ -563,7 +546,10 @@ def _beyond_edges(problem: SizingProblem, node, solved, box: dict) -> list[tuple
     the optimum: the exact 50-point front's point 23 weighed 27,564.62 kg (R 0.171 m) where the
     brute force finds 27,507.35 kg (R 0.213 m) once Newton no longer stepped along rounding
     errors (kkt_kernels.newton_setup) and the interval's root stopped landing in the other
-    basin by chance."""
+    basin by chance. The falls also reach the point for which a root carried on from the start
+    had been added (the 34-point front's point 16): with the slivers on the interior point too
+    (SizingProblem.solve), that root changed no point of the 105 reference fronts, and cost the
+    exact 50-point front 6 % (README, "Benchmarks"); it is gone."""
     regions = r_regions(problem)
     at = {tuple(region["R"]): sol for sol, region in solved if region}
     found = []

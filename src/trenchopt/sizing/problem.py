@@ -106,8 +106,7 @@ class NLPSolution:
     # which met the problem's first-order conditions (SizingProblem.stationary)
     callback_time: float = 0.0  # of wall_time, the time spent evaluating the NLP's functions (the model)
     # the roots of the search that found it, by region of R ((lo, hi) -> NLPSolution) and by
-    # front anchor (integer.AnchorRoot(k) -> the root started from anchor k), and the root from
-    # the search's own start (integer.StartRoot() -> its solution): where the next
+    # front anchor (integer.AnchorRoot(k) -> the root started from anchor k): where the next
     # search along a front starts them (branch_and_bound); between the stages of
     # one lexicographic search also None -> the cold start's root, where R has no regions
     # (never along a front)
@@ -502,8 +501,8 @@ class SizingProblem:
         # in a sliver Newton is not tried first: it starts on the earlier stage's optimum, a
         # degenerate vertex, and ended there on multipliers of the wrong sign in 61 of 66
         # slivers along the exact reference front and in all of optimize's (0.8 ms each)
-        if warm and not is_elastic and self.newton and not sliver:
-            quick = self._newton_from(start, lbz, ubz, lbg, ubg, args["p"])
+        if warm and not is_elastic and self.newton:
+            quick = None if sliver else self._newton_from(start, lbz, ubz, lbg, ubg, args["p"])
             if quick is not None:
                 return quick
             # the active set changed beyond what Newton mends: the compiled interior point from
@@ -514,11 +513,13 @@ class SizingProblem:
             # in another basin than Ipopt's, and did (member 20 of the random family). On a
             # relaxation too, where m and n are flat and the two methods leave them at
             # different points (the branching and the later stage's starts differ, and so may
-            # the tie-breaking T_act: README, Benchmarks)
+            # the tie-breaking T_act: README, Benchmarks). In a sliver too: 1,634 of the 105
+            # reference fronts' 2,348 such solves, no point heavier; a sliver Ipopt solves
+            # keeps its warm start
             interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0, evaluated)
             if interior is not None:
                 return interior
-            warm = False
+            warm = sliver
         # the elastic problem from a solution nearby (a node's check from its start, which decides
         # whether the node is infeasible): the compiled interior point on the elastic NLP first,
         # its point verified by Newton as a regular solve's is, then Ipopt so. Over the 105

@@ -115,6 +115,14 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
     for name in polish:  # each from the point before, unless that point is already its optimum
         polished = _counted(solver, problem.stationary({name: 1.0}, final, fixed=integers, eps=bounds)
                             or problem.solve({name: 1.0}, fixed=integers, eps=bounds, start=final, sliver=True))
+        if not polished.success:  # from the same point, feasible: Ipopt's warm start can fail in
+            # the thin set (152 iterations to "infeasible" at a point of the 29-point m, n
+            # fixed front, whose cold start from there found T_act 18.7 kN m, not the 203 kN m
+            # the earlier stage had left)
+            polished = _counted(solver, problem.solve({name: 1.0}, fixed=integers, eps=bounds, start=final, hot=False))
+        if not polished.success:
+            notes.append(f"the tie-break of {name} failed ({polished.status}): {name} is where the earlier "
+                         "stages left it")
         if polished.success:
             final = polished
             value = polished.f * problem.objective_scale[problem.objectives.index(name)]
