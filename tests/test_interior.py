@@ -218,3 +218,23 @@ def test_an_elastic_check_from_a_nearby_solution_is_the_interior_points_with_ipo
         again = problem.solve({"mass": 1.0}, params=p, start=found, elastic=True, **where)
         assert again.method in ("ipopt", "ipopt+newton")
     assert methods.count("interior+newton") >= 6 and verdicts.count(True) >= 2 and verdicts.count(False) >= 2
+
+
+def test_a_slivers_degenerate_optimum_is_the_interior_points_where_newton_cannot_verify_it():
+    """optimize on the reference study: its later stage (production at the least mass, held by
+    an epsilon a hair above it) solves two slivers whose optimum is a degenerate vertex (more
+    constraints active than hold it: Newton's multipliers come out of the wrong sign, on the
+    interior point's optimum as on Ipopt's). The interior point's own optimum is taken on its
+    rows and first-order conditions (Interior_Point_First_Order_Verified), and the optimum is
+    Ipopt alone's (Newton off: 56 Ipopt solves): the same m, n, mass to 1e-9, T_act to 1e-8."""
+    from trenchopt.sizing.problem import INTERIOR_FIRST_ORDER_STATUS
+    from trenchopt.sizing.solve import optimize
+
+    study = reference()
+    fast = optimize(study, problem=SizingProblem(study))
+    alone = optimize(study, problem=SizingProblem(study, newton=False))
+    assert fast.solver["statuses"].get(INTERIOR_FIRST_ORDER_STATUS, 0) == 2
+    assert set(alone.solver["statuses"]) <= {"Solve_Succeeded", "Infeasible_Problem_Detected"}
+    assert (fast.design["m"], fast.design["n"]) == (alone.design["m"], alone.design["n"]) == (15, 10)
+    assert fast.outputs["mass"] == pytest.approx(alone.outputs["mass"], rel=1e-9)
+    assert fast.outputs["T_act"] == pytest.approx(alone.outputs["T_act"], rel=1e-8)

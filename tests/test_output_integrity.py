@@ -332,7 +332,7 @@ def test_every_refusal_names_a_flag_that_gets_past_it(tmp_path, reference_study,
                 _checkpoint(path, reference_study, resume=flag == "--resume", restart=flag == "--restart")
 
 
-@pytest.mark.parametrize("earlier", [1, 2, 3, 4, 5, 6, 7])
+@pytest.mark.parametrize("earlier", [1, 2, 3, 4, 5, 6, 7, 8])
 def test_a_checkpoint_of_an_earlier_format_is_not_resumed(tmp_path, reference_study, checked, earlier):
     """Format 1 did not record the roots from the other anchors, format 2 solved its points in
     another order (before the skeleton), format 3 gave no point a root from its neighbour on the
@@ -342,7 +342,8 @@ def test_a_checkpoint_of_an_earlier_format_is_not_resumed(tmp_path, reference_st
     solves by Ipopt (the interior point leaves m and n elsewhere, and the points after start
     differently); format 6 had no roots from the intervals' roots held on an edge, and Newton
     stepped along rounding (other relaxations, other roots carried on); format 7 solved the
-    slivers by Ipopt and carried a root from the start: refused, with the way past it."""
+    slivers by Ipopt and carried a root from the start; format 8 sent the interior point's
+    optima at degenerate vertices to Ipopt: refused, with the way past it."""
     path = tmp_path / "checkpoint.jsonl"
     _write_lines(path, [{**_header(reference_study), "trenchopt_front": earlier}, _entry(0, checked)])
     with pytest.raises(InputError, match="records an unfinished sweep of another study or front .*--restart"):

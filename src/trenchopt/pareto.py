@@ -639,7 +639,7 @@ def _solution_from(data: dict) -> NLPSolution:
                        success=data["success"], iterations=data["iterations"], wall_time=0.0, roots=roots)
 
 
-FORMAT = 8  # of a front's checkpoint: 2 records each point's roots from the other anchors too; 3 the
+FORMAT = 9  # of a front's checkpoint: 2 records each point's roots from the other anchors too; 3 the
 # skeleton's order (its points start from others than before: an earlier record would mix histories);
 # 4 a root from the neighbour on the other side (a chain's last point, and others: _run_chains); 5 every
 # interval's root held on an edge solved on from it (lighter points of a continuous front: the same);
@@ -647,7 +647,8 @@ FORMAT = 8  # of a front's checkpoint: 2 records each point's roots from the oth
 # T_act at many points: the same), and the start's root carried to the next point (integer.StartRoot);
 # 7 roots from the intervals' roots held on an edge (integer._beyond_edges), and Newton holding what only
 # rounding touches (kkt_kernels.newton_setup): other relaxations, so other roots carried; 8 the slivers
-# on the interior point too, and no root carried from the start (a record of 6 or 7 may hold one)
+# on the interior point too, and no root carried from the start (a record of 6 or 7 may hold one); 9 the
+# interior point's optimum at a degenerate vertex taken on its first-order conditions (other points)
 _ENTRY_KEYS = {"index", "kind", "eps", "result", "nlp"}  # nlp: the point's NLP solution (warm starts)
 
 

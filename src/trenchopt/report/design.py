@@ -52,6 +52,11 @@ STATUS_WORDS = {
                                     "on its active set by Newton and accepted only where it verifies as Ipopt's "
                                     "solution would (every row met, multipliers of the right sign, stationary to "
                                     "1e-10, a minimum)"),
+    "Interior_Point_First_Order_Verified": ("a solve from a nearby point by trenchopt's compiled interior-point "
+                                            "method whose optimum Newton could not put on its active set (a "
+                                            "degenerate vertex, its multipliers not unique), accepted only where "
+                                            "every row is met to 1e-9 and no direction the active constraints "
+                                            "allow lowers the objective, as Ipopt's solution there is taken"),
     "Start_First_Order_Verified": ("a solve not needed: its start (the earlier stage's optimum, for a "
                                    "tie-breaking polish; a relaxation that landed on its integer choice, put on "
                                    "it) already meets its first-order conditions (no direction the active "

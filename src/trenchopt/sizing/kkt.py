@@ -56,6 +56,7 @@ class NewtonResult:
     f: float
     iterations: int
     wall_time: float
+    on_active_set: bool = True  # False: the interior point's own optimum, which Newton did not verify
 
 
 class ActiveSetNewton:
@@ -164,15 +165,19 @@ class ActiveSetNewton:
         return None
 
     def interior(self, z0, lbx, ubx, lbg, ubg, p) -> NewtonResult | None:
-        """The verified KKT point that the interior-point method (interior_kernels.solve) finds
-        from the primal point z0, put exactly on its active set by Newton, or None (then solve
-        with Ipopt)."""
+        """The KKT point that the interior-point method (interior_kernels.solve) finds from the
+        primal point z0, put exactly on its active set by Newton where that verifies; else the
+        interior point's own optimum (on_active_set False: the caller checks it, as
+        SizingProblem.solve does its first-order conditions); None where it does not converge
+        (then solve with Ipopt)."""
         t0 = time.perf_counter()
         if len(z0) != self.n or len(lbg) != self.m or len(p) != self._n_p:
             return None
         f, g, J, grad, H = self._out
         z, lam_g, lam_x = np.empty(self.n), np.empty(self.m), np.empty(self.n)
         arrays = _arrays(lbx, ubx, lbg, ubg, p)
+        if not (np.all(arrays[0] <= arrays[1]) and np.all(arrays[2] <= arrays[3])):
+            return None  # crossed bounds: Ipopt calls the problem invalid
         _failure.error = None
         found, _, iterations = interior_kernels.solve(
             self._address, self._in, self._valid, f, g, J, grad, H, *_arrays(z0), *arrays, INTERIOR_ITERATIONS,
@@ -181,8 +186,10 @@ class ActiveSetNewton:
         if found != kernels.FOUND:
             return None
         exact = self._solve(z, lam_g, lam_x, *arrays, t0)
-        if exact is not None:
-            exact.iterations += iterations
+        if exact is None:
+            return NewtonResult(z, lam_g, lam_x, self.evaluate(z, arrays[-1], lam_g)[0], iterations,
+                                time.perf_counter() - t0, on_active_set=False)
+        exact.iterations += iterations
         return exact
 
     def _solve(self, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, t0) -> NewtonResult | None:

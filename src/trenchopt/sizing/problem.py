@@ -60,6 +60,8 @@ TIE = "theta_m"  # the exit-angle variable of each context
 FEASIBLE_SLACK = 1e-7  # total scaled slack of an elastic solution below this: no relaxation needed
 NEWTON_STATUS = "Newton_KKT_Verified"  # a warm re-solve that Newton's method found and verified
 INTERIOR_STATUS = "Interior_Point_KKT_Verified"  # the compiled interior point's optimum, Newton-verified
+INTERIOR_FIRST_ORDER_STATUS = "Interior_Point_First_Order_Verified"  # ... where Newton did not verify it: its
+# rows and first-order conditions checked (a degenerate vertex)
 STATIONARY_STATUS = "Start_First_Order_Verified"  # a solve whose start already meets its first-order conditions
 ROW_TOL = 1e-9  # a start within this (scaled, relative) of every row's limit meets it (SizingProblem.stationary)
 NLP_LIBRARY, ELASTIC_LIBRARY = "trenchopt_nlp", "trenchopt_elastic"  # the compiled libraries' names
@@ -586,10 +588,21 @@ class SizingProblem:
                        elastic: bool = False) -> NLPSolution | None:
         """The compiled interior point's optimum from x0 (on the elastic NLP where `elastic`),
         put exactly on its active set by Newton and verified (ActiveSetNewton.interior), or None
-        (then Ipopt). t0, evaluated: when the solve began and the model's time until then (its
-        times include the Newton tried before, as an Ipopt solve's do)."""
+        (then Ipopt). Where Newton does not verify it, the interior point's own optimum is taken
+        where it meets every row and bound and the first-order conditions (``_first_order``, as
+        a start is in ``stationary``): at a degenerate vertex, where more constraints are
+        active than hold the point and the multipliers are not unique, Newton's ended of the
+        wrong sign (the slivers of a lexicographic stage: 678 of the 105 reference fronts'
+        interior-point optima, every one of which passed the check; Ipopt's own solution there
+        does not verify either, and is taken as it is). t0, evaluated: when the solve began and
+        the model's time until then (its times include the Newton tried before, as an Ipopt
+        solve's do)."""
         found = self._kkt(elastic).interior(x0, lbz, ubz, lbg, ubg, p)
         check_interrupted()
+        if found is not None and not found.on_active_set:
+            if not self._first_order(found.z, found.lam_g, lbz, ubz, lbg, ubg, p, elastic):
+                return None
+            return self._verified(found, INTERIOR_FIRST_ORDER_STATUS, "interior", t0, evaluated, elastic)
         return self._verified(found, INTERIOR_STATUS, "interior+newton", t0, evaluated, elastic)
 
     def _verified(self, found, status: str, method: str, t0: float, evaluated: float,
@@ -621,14 +634,21 @@ class SizingProblem:
         lbz, ubz, lbg, ubg, p = self._limits(weights, fixed, None, eps)
         z = start.z[: self.n_vars]
         t0, evaluated = time.perf_counter(), self._kkt().eval_time
-        f, g, J, grad, _ = self._kkt().evaluate(z, p, start.lam_g)
-        inside = (np.all(z >= lbz) and np.all(z <= ubz) and np.all(g <= ubg + ROW_TOL * np.maximum(1.0, np.abs(ubg)))
-                  and np.all(g >= lbg - ROW_TOL * np.maximum(1.0, np.abs(lbg))))
-        if not inside or not meets_first_order(grad, J, z, g, lbz, ubz, lbg, ubg):
+        if not self._first_order(z, start.lam_g, lbz, ubz, lbg, ubg, p):
             return None
+        f = self._kkt().evaluate(z, p, start.lam_g)[0]
         return replace(start, f=f, status=STATIONARY_STATUS, success=True, iterations=0, held=None,
                        wall_time=time.perf_counter() - t0, method="stationary",
                        callback_time=self._kkt().eval_time - evaluated)
+
+    def _first_order(self, z, lam_g, lbz, ubz, lbg, ubg, p, elastic: bool = False) -> bool:
+        """z meets every bound, every row to ROW_TOL and the first-order conditions
+        (kkt.meets_first_order) of the problem with these limits (the elastic NLP's where
+        `elastic`)."""
+        _, g, J, grad, _ = self._kkt(elastic).evaluate(z, p, lam_g)
+        inside = (np.all(z >= lbz) and np.all(z <= ubz) and np.all(g <= ubg + ROW_TOL * np.maximum(1.0, np.abs(ubg)))
+                  and np.all(g >= lbg - ROW_TOL * np.maximum(1.0, np.abs(lbg))))
+        return bool(inside) and meets_first_order(grad, J, z, g, lbz, ubz, lbg, ubg)
 
     def _limits(self, weights: Mapping[str, float], fixed, box, eps):
         """(lbz, ubz, lbg, ubg, p) of a solve at the study's parameters (``solve``'s, without
