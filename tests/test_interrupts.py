@@ -246,9 +246,11 @@ def test_sigint_stops_pareto_at_once_and_the_sweep_resumes_to_the_same_front(sma
     out = tmp_path / "out"
     checkpoint = out / "front_mass_vs_vdot" / "checkpoint.jsonl"
     rng = random.Random(7)
-    for k in range(3):  # each moment after the points the runs before recorded (a resume reads them back at once)
+    for k in range(3):  # each moment after the points the runs before recorded (a resume reads them back at
+        # once), at most a share of those left: the later interrupts still find six points to go
         before = checkpoint.stat().st_ino if checkpoint.exists() else None
-        [(points, delay)] = _moments(rng, 1, len(masses), len(_front_masses(checkpoint)) if k else 0)
+        recorded = len(_front_masses(checkpoint)) if k else 0
+        [(points, delay)] = _moments(rng, 1, recorded + (len(masses) - recorded - 6) // (3 - k) + 6, recorded)
         code, seconds, err = _interrupted_run(_pareto(path, out) + (["--resume"] if k else []),
                                               _solving(checkpoint, points, before), delay)
         _assert_interrupted(code, seconds, err, (points, delay))

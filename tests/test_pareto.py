@@ -286,12 +286,10 @@ def test_a_chains_last_point_finds_the_basin_its_next_neighbour_holds(monkeypatc
     neighbour, the next chain's first point, solved before it, lies in the basin of R 0.21 m,
     in the same interval of R. The point equals the brute force (`method="enumerate"`:
     27,507.35 kg, R 0.2115 m, at this same epsilon, 3/7 of the grid: the 50-point front's point
-    23, where test_pareto_resume enumerates it). It did so by the neighbour's root alone when
-    that root was added (27,564.62 kg at R 0.171 m without it); since Newton holds what only
-    rounding touches (kkt_kernels.newton_setup) the walk itself reaches that basin here, and
-    without both the neighbour's root and the falls from the intervals' edges (integer.
-    _beyond_edges) it still does. Over the 105 reference fronts the neighbour's root now changes
-    no point (the README, "Benchmarks"); this is the point it was added for."""
+    23, where test_pareto_resume enumerates it). The falls from the intervals' edges (integer.
+    _beyond_edges) reach that basin here too; without them the neighbour's root alone does, and
+    without both the point is 27,564.62 kg at R 0.171 m. (Over the 105 reference fronts, without
+    the neighbours' roots and with the falls, 2 points are 0.50 % heavier: README, "Benchmarks".)"""
     import trenchopt.pareto as pareto
     from trenchopt.sizing import integer
 
@@ -299,11 +297,13 @@ def test_a_chains_last_point_finds_the_basin_its_next_neighbour_holds(monkeypatc
     front = compute_front(study, ("mass", "-vdot"), 36, progress=False, refine=0)
     assert front.eps[17]["-vdot"] == pytest.approx(-0.018586061707055276, rel=1e-12)
     assert objective_value(front.results[17], "mass") == pytest.approx(27507.35, rel=1e-6)
-    solve_point = pareto._solve_point
-    monkeypatch.setattr(pareto, "_solve_point", lambda *args, neighbour=None: solve_point(*args[:6]))
     monkeypatch.setattr(integer, "_beyond_edges", lambda *args: [])
+    by_the_neighbour = compute_front(study, ("mass", "-vdot"), 36, progress=False, refine=0)
+    assert objective_value(by_the_neighbour.results[17], "mass") == pytest.approx(27507.35, rel=1e-6)
+    solve_point = pareto._solve_point  # (problem, shared, eps, incumbent, start, neighbour)
+    monkeypatch.setattr(pareto, "_solve_point", lambda *args, neighbour=None: solve_point(*args[:5]))
     alone = compute_front(study, ("mass", "-vdot"), 36, progress=False, refine=0)
-    assert objective_value(alone.results[17], "mass") == pytest.approx(27507.35, rel=1e-6)
+    assert objective_value(alone.results[17], "mass") == pytest.approx(27564.62, rel=1e-6)
 
 
 @pytest.mark.slow

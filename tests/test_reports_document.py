@@ -168,10 +168,10 @@ def test_the_solver_appendix_explains_pruned_nodes():
     from trenchopt.report.design import design_report
 
     optimum = cases.optimum()
-    from trenchopt.sizing.problem import INTERIOR_STATUS, NEWTON_STATUS, STATIONARY_STATUS
+    from trenchopt.sizing.problem import INTERIOR_FIRST_ORDER_STATUS, INTERIOR_STATUS, NEWTON_STATUS, STATIONARY_STATUS
 
     statuses = {**optimum.solver["statuses"], "Infeasible_Problem_Detected": 3, NEWTON_STATUS: 2,
-                STATIONARY_STATUS: 1, INTERIOR_STATUS: 4}
+                STATIONARY_STATUS: 1, INTERIOR_STATUS: 4, INTERIOR_FIRST_ORDER_STATUS: 2}
     pruned = dataclasses.replace(optimum, solver={**optimum.solver, "statuses": statuses})
     appendix = " ".join(b.text for b in _section(design_report(pruned, study=cases.study()), "Appendix: solver").blocks
                         if isinstance(b, Paragraph))
@@ -181,6 +181,8 @@ def test_the_solver_appendix_explains_pruned_nodes():
     assert "'Newton_KKT_Verified' × 2: a warm re-solve by Newton's method" in appendix
     assert "'Start_First_Order_Verified' × 1: a solve not needed: its start" in appendix
     assert "'Interior_Point_KKT_Verified' × 4: a solve from a nearby point that Newton could not take" in appendix
+    assert ("'Interior_Point_First_Order_Verified' × 2: a solve from a nearby point by trenchopt's compiled "
+            "interior-point method whose optimum Newton could not put on its active set") in appendix
     assert "Ipopt documentation" not in appendix
 
 

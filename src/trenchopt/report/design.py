@@ -55,8 +55,9 @@ STATUS_WORDS = {
     "Interior_Point_First_Order_Verified": ("a solve from a nearby point by trenchopt's compiled interior-point "
                                             "method whose optimum Newton could not put on its active set (a "
                                             "degenerate vertex, its multipliers not unique), accepted only where "
-                                            "every row is met to 1e-9 and no direction the active constraints "
-                                            "allow lowers the objective, as Ipopt's solution there is taken"),
+                                            "every row is met to 1e-9, no direction the active constraints allow "
+                                            "lowers the objective and none curves it down (a minimum), as Ipopt's "
+                                            "solution there is taken"),
     "Start_First_Order_Verified": ("a solve not needed: its start (the earlier stage's optimum, for a "
                                    "tie-breaking polish; a relaxation that landed on its integer choice, put on "
                                    "it) already meets its first-order conditions (no direction the active "

@@ -300,8 +300,8 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     empty_regions: intervals of R that an earlier lexicographic stage found empty under the
     bounds `eps` now puts on its objective (its root there infeasible, or its relaxation's
     optimum above the bound): not searched. sliver: the search is such a later stage, held
-    by an epsilon a hair above the earlier optimum; a warm solve that Newton cannot take keeps
-    Ipopt's warm start (see SizingProblem.solve). earlier: (name, eps, limit) of that earlier
+    by an epsilon a hair above the earlier optimum; a warm solve goes to the interior point,
+    then to Ipopt with its warm start, not to Newton (see SizingProblem.solve). earlier: (name, eps, limit) of that earlier
     stage: its objective, the bounds it was minimised under and the bound it now has (scaled as
     its objective): a child whose least value of it exceeds the limit (or which is infeasible
     under the earlier bounds) is pruned before the regular solve, which would have to prove
@@ -564,11 +564,16 @@ def _beyond_edges(problem: SizingProblem, node, solved, box: dict) -> list[tuple
             after = at.get(regions[beyond])
             if after is None or _edge_held(problem, after, regions[beyond]) == side:
                 continue
-            held = (problem.index("R"), problem.scaled("R", region[0]), problem.scaled("R", region[1]))
-            fall = node(replace(sol, held=held), box=box or None, root=True)
+            fall = node(_held(problem, sol, region), box=box or None, root=True)
             if fall.success:
                 found.append((fall, {}))
     return found
+
+
+def _held(problem: SizingProblem, sol: NLPSolution, region: tuple) -> NLPSolution:
+    """`sol` as a start that its interval `region` of R held (NLPSolution.held): a solve on a wider
+    range from it follows the edge out (ActiveSetNewton.follow)."""
+    return replace(sol, held=(problem.index("R"), problem.scaled("R", region[0]), problem.scaled("R", region[1])))
 
 
 def _edge_held(problem: SizingProblem, sol: NLPSolution, region: tuple) -> int:
@@ -603,8 +608,7 @@ def _off_region_edge(solve, problem: SizingProblem, sol: NLPSolution, region: tu
     fixed, following the edge 33 (as many as without these re-solves)."""
     if not _edge_held(problem, sol, region):
         return sol
-    held = (problem.index("R"), problem.scaled("R", region[0]), problem.scaled("R", region[1]))
-    whole = solve(replace(sol, held=held), **kw)
+    whole = solve(_held(problem, sol, region), **kw)
     return whole if whole.success and whole.f <= sol.f + _tie(sol.f) else sol
 
 

@@ -19,10 +19,12 @@ problem's are bounded on both), and the bound multipliers take their Newton step
 second-order correction. Compiled with numpy's error model: a division by zero gives inf or
 nan, which the checks turn into NOT_FOUND, never an exception out of the kernel.
 
-Its answer is not taken as it is: it only finds the active set and the basin, and kkt.py puts
-the point exactly on that active set by Newton and verifies it (stationarity, every row, the
-multipliers' signs, the second-order condition), as it does Ipopt's own solutions; where the
-interior point does not converge, or Newton does not verify, Ipopt solves as before. It never
+Its answer is not taken as it is: it finds the active set and the basin, and kkt.py puts the
+point exactly on that active set by Newton and verifies it (stationarity, every row, the
+multipliers' signs, the second-order condition), as it does Ipopt's own solutions. Where Newton
+does not verify it (a degenerate vertex: problem.py's _interior_from), a regular solve's optimum
+is taken only where its rows, bounds, first-order and second-order conditions are checked at it;
+where the interior point does not converge, or neither verifies, Ipopt solves as before. It never
 decides that a problem is infeasible itself: on the elastic NLP its verified optimum is the
 least relaxation of the rows, which decides a node's feasibility as Ipopt's would (problem.py).
 

@@ -276,6 +276,18 @@ _hook_before = sys.unraisablehook
 sys.unraisablehook = _unraisable
 
 
+def curved_upwards(H, J, z, g, lbx, ubx, lbg, ubg, active: float = 1e-7) -> bool:
+    """The Hessian of the Lagrangian H is positive semidefinite on the null space of the
+    constraints active at z (each row, tie and variable bound within `active` of its limit,
+    relative, as meets_first_order takes them): kkt_kernels.is_minimum, the second-order
+    condition Newton's points are held to, on the active set a point's own values say."""
+    def sides(values, lower, upper):
+        near_upper = np.isfinite(upper) & (upper - values <= active * np.maximum(1.0, np.abs(upper)))
+        near_lower = np.isfinite(lower) & (values - lower <= active * np.maximum(1.0, np.abs(lower)))
+        return np.where(near_upper, 1, np.where(near_lower, -1, 0)).astype(np.int64)
+    return bool(kernels.is_minimum(*_arrays(H, J), sides(g, lbg, ubg), sides(z, lbx, ubx)))
+
+
 def meets_first_order(grad, J, z, g, lbx, ubx, lbg, ubg, active: float = 1e-7, tol: float = 1e-9) -> bool:
     """z meets the first-order optimality conditions: the gradient of the objective is a
     non-negative combination of the outward gradients of the constraints active at z (each row,

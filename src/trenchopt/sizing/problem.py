@@ -47,7 +47,7 @@ from ..interrupts import check as check_interrupted
 from .compiled import Build
 from .compiled import forget as forget_libraries
 from .buffered import BufferedFunction
-from .kkt import ActiveSetNewton, meets_first_order
+from .kkt import ActiveSetNewton, curved_upwards, meets_first_order
 
 IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-10,
          "ipopt.bound_relax_factor": 0.0,  # constraints met exactly (to tol), as Newton's re-solves meet them
@@ -104,8 +104,9 @@ class NLPSolution:
     elastic: bool = False
     method: str = "ipopt"  # "newton": a warm re-solve on the active set, verified (sizing/kkt.py);
     # "ipopt+newton": Ipopt's solution put exactly on its active set by Newton; "interior+newton":
-    # the compiled interior point's (sizing/interior_kernels.py) so put; "stationary": the start,
-    # which met the problem's first-order conditions (SizingProblem.stationary)
+    # the compiled interior point's (sizing/interior_kernels.py) so put; "interior": its own
+    # optimum, where Newton did not verify it, checked (SizingProblem._interior_from);
+    # "stationary": the start, which met the problem's first-order conditions (SizingProblem.stationary)
     callback_time: float = 0.0  # of wall_time, the time spent evaluating the NLP's functions (the model)
     # the roots of the search that found it, by region of R ((lo, hi) -> NLPSolution) and by
     # front anchor (integer.AnchorRoot(k) -> the root started from anchor k): where the next
@@ -477,8 +478,9 @@ class SizingProblem:
         listed: the least relaxation that makes the study feasible). start: a previous solution
         to start from; hot also reuses its multipliers with Ipopt's warm-start settings (for a
         nearby problem). sliver: the start is the optimum of the stage before, held by an
-        epsilon bound a hair above it (a lexicographic polish): Ipopt with the warm-start
-        settings (about 10 iterations instead of 30 in the thin feasible set), not Newton first.
+        epsilon bound a hair above it (a lexicographic polish): the compiled interior point, then
+        Ipopt with the warm-start settings (about 10 iterations instead of 30 in the thin
+        feasible set), not Newton first.
         max_iter: Ipopt's iteration limit for this solve, if not its default (IPOPT's)."""
         p = self.p0 if params is None else params
         lbz, ubz = self.bounds(fixed, box, p)
@@ -524,7 +526,7 @@ class SizingProblem:
             warm = sliver
         # the elastic problem from a solution nearby (a node's check from its start, which decides
         # whether the node is infeasible): the compiled interior point on the elastic NLP first,
-        # its point verified by Newton as a regular solve's is, then Ipopt so. Over the 105
+        # its point put on its active set and verified by Newton (nothing less), then Ipopt so. Over the 105
         # reference fronts it took 552 of 577 such checks, and every point was the same (mass,
         # m, n and T_act) as with Ipopt's. Not in a sliver, nor on rows listed (their slacks
         # fixed at zero), nor from an elastic start (the diagnosis's search: Ipopt warm), nor
@@ -588,28 +590,30 @@ class SizingProblem:
                        elastic: bool = False) -> NLPSolution | None:
         """The compiled interior point's optimum from x0 (on the elastic NLP where `elastic`),
         put exactly on its active set by Newton and verified (ActiveSetNewton.interior), or None
-        (then Ipopt). Where Newton does not verify it, the interior point's own optimum is taken
-        where it meets every row and bound and the first-order conditions (``_first_order``, as
-        a start is in ``stationary``): at a degenerate vertex, where more constraints are
+        (then Ipopt). Where Newton does not verify a regular solve's optimum, the interior point's
+        own is taken where it meets every row and bound, the first-order conditions (as a start
+        is in ``stationary``) and the second-order one on the constraints active at it
+        (kkt.curved_upwards: no saddle): at a degenerate vertex, where more constraints are
         active than hold the point and the multipliers are not unique, Newton's ended of the
-        wrong sign (the slivers of a lexicographic stage: 678 of the 105 reference fronts'
-        interior-point optima, every one of which passed the check; Ipopt's own solution there
-        does not verify either, and is taken as it is). t0, evaluated: when the solve began and
-        the model's time until then (its times include the Newton tried before, as an Ipopt
-        solve's do)."""
+        wrong sign (the slivers of a lexicographic stage: 636 of the 105 reference fronts'
+        interior-point optima were taken so; Ipopt's own solution there does not verify either,
+        and is taken as it is). Not on the elastic NLP, whose optimum
+        decides a node's feasibility: there Ipopt solves, as before. t0, evaluated: when the
+        solve began and the model's time until then (its times include the Newton tried
+        before, as an Ipopt solve's do)."""
         found = self._kkt(elastic).interior(x0, lbz, ubz, lbg, ubg, p)
         check_interrupted()
         if found is not None and not found.on_active_set:
-            if not self._first_order(found.z, found.lam_g, lbz, ubz, lbg, ubg, p, elastic):
+            if elastic or not self._first_order(found.z, found.lam_g, lbz, ubz, lbg, ubg, p, second_order=True):
                 return None
-            return self._verified(found, INTERIOR_FIRST_ORDER_STATUS, "interior", t0, evaluated, elastic)
+            return self._verified(found, INTERIOR_FIRST_ORDER_STATUS, "interior", t0, evaluated)
         return self._verified(found, INTERIOR_STATUS, "interior+newton", t0, evaluated, elastic)
 
     def _verified(self, found, status: str, method: str, t0: float, evaluated: float,
                   elastic: bool = False) -> NLPSolution | None:
-        """A verified KKT point of ActiveSetNewton (None: none; of the elastic NLP where
-        `elastic`) as a solution: its times since t0, the model's since it had taken `evaluated`
-        seconds."""
+        """A verified point of ActiveSetNewton (None: none; of the elastic NLP where `elastic`) as a
+        solution with this status: its times since t0, the model's since it had taken
+        `evaluated` seconds."""
         if found is None:
             return None
         return NLPSolution(found.z, found.lam_g, found.lam_x, found.f, status, True, found.iterations,
@@ -641,14 +645,15 @@ class SizingProblem:
                        wall_time=time.perf_counter() - t0, method="stationary",
                        callback_time=self._kkt().eval_time - evaluated)
 
-    def _first_order(self, z, lam_g, lbz, ubz, lbg, ubg, p, elastic: bool = False) -> bool:
+    def _first_order(self, z, lam_g, lbz, ubz, lbg, ubg, p, second_order: bool = False) -> bool:
         """z meets every bound, every row to ROW_TOL and the first-order conditions
-        (kkt.meets_first_order) of the problem with these limits (the elastic NLP's where
-        `elastic`)."""
-        _, g, J, grad, _ = self._kkt(elastic).evaluate(z, p, lam_g)
+        (kkt.meets_first_order) of the problem with these limits, and where `second_order` the
+        second-order one with the multipliers lam_g (kkt.curved_upwards)."""
+        _, g, J, grad, H = self._kkt().evaluate(z, p, lam_g)
         inside = (np.all(z >= lbz) and np.all(z <= ubz) and np.all(g <= ubg + ROW_TOL * np.maximum(1.0, np.abs(ubg)))
                   and np.all(g >= lbg - ROW_TOL * np.maximum(1.0, np.abs(lbg))))
-        return bool(inside) and meets_first_order(grad, J, z, g, lbz, ubz, lbg, ubg)
+        return (bool(inside) and meets_first_order(grad, J, z, g, lbz, ubz, lbg, ubg)
+                and (not second_order or curved_upwards(H, J, z, g, lbz, ubz, lbg, ubg)))
 
     def _limits(self, weights: Mapping[str, float], fixed, box, eps):
         """(lbz, ubz, lbg, ubg, p) of a solve at the study's parameters (``solve``'s, without
