@@ -196,12 +196,14 @@ def _solving(checkpoint, points: int, before: int | None = None):
     return started
 
 
-def _moments(rng, count: int, points: int, recorded: int = 0):
+def _moments(rng, count: int, points: int, recorded: int = 0, share: int = 1):
     """`count` moments of a sweep of `points` points (anchors included) that has `recorded` of
-    them: after a random number of recorded points, at least six before its end (the grid's ends
-    are recorded right after the anchors), and up to 5 ms later (a point of the walk takes 2 to
-    4 ms on the project's machine, the anchors 20 to 60): the sweep is still solving."""
-    return [(recorded + rng.randrange(max(1, points - 6 - recorded)), rng.uniform(0.0, 0.005)) for _ in range(count)]
+    them: after a random number of recorded points, within the first 1/`share` of those left
+    but six (the grid's ends are recorded right after the anchors; `share` interrupts still to
+    come each find six points to go), and up to 5 ms later (a point of the walk takes 2 to 4 ms
+    on the project's machine, the anchors 20 to 60): the sweep is still solving."""
+    spread = max(1, (points - 6 - recorded) // share)
+    return [(recorded + rng.randrange(spread), rng.uniform(0.0, 0.005)) for _ in range(count)]
 
 
 @pytest.fixture(scope="module")
@@ -246,11 +248,10 @@ def test_sigint_stops_pareto_at_once_and_the_sweep_resumes_to_the_same_front(sma
     out = tmp_path / "out"
     checkpoint = out / "front_mass_vs_vdot" / "checkpoint.jsonl"
     rng = random.Random(7)
-    for k in range(3):  # each moment after the points the runs before recorded (a resume reads them back at
-        # once), at most a share of those left: the later interrupts still find six points to go
+    for k in range(3):  # each moment after the points the runs before recorded (a resume reads them back at once)
         before = checkpoint.stat().st_ino if checkpoint.exists() else None
         recorded = len(_front_masses(checkpoint)) if k else 0
-        [(points, delay)] = _moments(rng, 1, recorded + (len(masses) - recorded - 6) // (3 - k) + 6, recorded)
+        [(points, delay)] = _moments(rng, 1, len(masses), recorded, share=3 - k)
         code, seconds, err = _interrupted_run(_pareto(path, out) + (["--resume"] if k else []),
                                               _solving(checkpoint, points, before), delay)
         _assert_interrupted(code, seconds, err, (points, delay))

@@ -301,8 +301,8 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     bounds `eps` now puts on its objective (its root there infeasible, or its relaxation's
     optimum above the bound): not searched. sliver: the search is such a later stage, held
     by an epsilon a hair above the earlier optimum; a warm solve goes to the interior point,
-    then to Ipopt with its warm start, not to Newton (see SizingProblem.solve). earlier: (name, eps, limit) of that earlier
-    stage: its objective, the bounds it was minimised under and the bound it now has (scaled as
+    then to Ipopt with its warm start, not to Newton (see SizingProblem.solve). earlier:
+    (name, eps, limit) of that earlier stage: its objective, the bounds it was minimised under and the bound it now has (scaled as
     its objective): a child whose least value of it exceeds the limit (or which is infeasible
     under the earlier bounds) is pruned before the regular solve, which would have to prove
     the child infeasible.
@@ -551,7 +551,7 @@ def _beyond_edges(problem: SizingProblem, node, solved, box: dict) -> list[tuple
     (SizingProblem.solve), that root changed no point of the 105 reference fronts, and cost the
     exact 50-point front 6 % (README, "Benchmarks"); it is gone."""
     regions = r_regions(problem)
-    at = {tuple(region["R"]): sol for sol, region in solved if region}
+    at = {region["R"]: sol for sol, region in solved if region}
     found = []
     for k, region in enumerate(regions):
         sol = at.get(region)

@@ -168,8 +168,8 @@ class ActiveSetNewton:
         """The KKT point that the interior-point method (interior_kernels.solve) finds from the
         primal point z0, put exactly on its active set by Newton where that verifies; else the
         interior point's own optimum (on_active_set False: the caller checks it, as
-        SizingProblem.solve does its first-order conditions); None where it does not converge
-        (then solve with Ipopt)."""
+        SizingProblem._interior_from does its first- and second-order conditions); None where
+        it does not converge (then solve with Ipopt)."""
         t0 = time.perf_counter()
         if len(z0) != self.n or len(lbg) != self.m or len(p) != self._n_p:
             return None
@@ -276,15 +276,24 @@ _hook_before = sys.unraisablehook
 sys.unraisablehook = _unraisable
 
 
+def _near_limits(values, lower, upper, active: float):
+    """(at the upper limit, at the lower one): each value within `active` of a finite limit,
+    relative (both for an equality)."""
+    values, lower, upper = (np.asarray(a, dtype=float) for a in (values, lower, upper))
+    with np.errstate(invalid="ignore"):  # inf - inf where a limit is infinite: not near it
+        near_upper = np.isfinite(upper) & (upper - values <= active * np.maximum(1.0, np.abs(upper)))
+        near_lower = np.isfinite(lower) & (values - lower <= active * np.maximum(1.0, np.abs(lower)))
+    return near_upper, near_lower
+
+
 def curved_upwards(H, J, z, g, lbx, ubx, lbg, ubg, active: float = 1e-7) -> bool:
     """The Hessian of the Lagrangian H is positive semidefinite on the null space of the
     constraints active at z (each row, tie and variable bound within `active` of its limit,
     relative, as meets_first_order takes them): kkt_kernels.is_minimum, the second-order
     condition Newton's points are held to, on the active set a point's own values say."""
-    def sides(values, lower, upper):
-        near_upper = np.isfinite(upper) & (upper - values <= active * np.maximum(1.0, np.abs(upper)))
-        near_lower = np.isfinite(lower) & (values - lower <= active * np.maximum(1.0, np.abs(lower)))
-        return np.where(near_upper, 1, np.where(near_lower, -1, 0)).astype(np.int64)
+    def sides(values, lower, upper):  # is_minimum reads only which are active
+        near_upper, near_lower = _near_limits(values, lower, upper, active)
+        return (near_upper | near_lower).astype(np.int64)
     return bool(kernels.is_minimum(*_arrays(H, J), sides(g, lbg, ubg), sides(z, lbx, ubx)))
 
 
@@ -298,11 +307,8 @@ def meets_first_order(grad, J, z, g, lbx, ubx, lbg, ubg, active: float = 1e-7, t
 
     normals = []  # the outward normal of each active limit: +gradient at an upper one, - at a lower
     for values, lower, upper, gradients in ((g, lbg, ubg, J), (z, lbx, ubx, np.eye(len(z)))):
-        for v, lo, hi, gradient in zip(values, lower, upper, gradients):
-            if np.isfinite(hi) and hi - v <= active * max(1.0, abs(hi)):
-                normals.append(gradient)
-            if np.isfinite(lo) and v - lo <= active * max(1.0, abs(lo)):
-                normals.append(-gradient)
+        near_upper, near_lower = _near_limits(values, lower, upper, active)
+        normals += [*gradients[near_upper], *-gradients[near_lower]]
     scale = tol * max(1.0, float(np.linalg.norm(grad)))
     if not normals:
         return float(np.linalg.norm(grad)) <= scale

@@ -604,7 +604,7 @@ class SizingProblem:
         found = self._kkt(elastic).interior(x0, lbz, ubz, lbg, ubg, p)
         check_interrupted()
         if found is not None and not found.on_active_set:
-            if elastic or not self._first_order(found.z, found.lam_g, lbz, ubz, lbg, ubg, p, second_order=True):
+            if elastic or self._first_order(found.z, found.lam_g, lbz, ubz, lbg, ubg, p, second_order=True) is None:
                 return None
             return self._verified(found, INTERIOR_FIRST_ORDER_STATUS, "interior", t0, evaluated)
         return self._verified(found, INTERIOR_STATUS, "interior+newton", t0, evaluated, elastic)
@@ -638,22 +638,24 @@ class SizingProblem:
         lbz, ubz, lbg, ubg, p = self._limits(weights, fixed, None, eps)
         z = start.z[: self.n_vars]
         t0, evaluated = time.perf_counter(), self._kkt().eval_time
-        if not self._first_order(z, start.lam_g, lbz, ubz, lbg, ubg, p):
+        f = self._first_order(z, start.lam_g, lbz, ubz, lbg, ubg, p)
+        if f is None:
             return None
-        f = self._kkt().evaluate(z, p, start.lam_g)[0]
         return replace(start, f=f, status=STATIONARY_STATUS, success=True, iterations=0, held=None,
                        wall_time=time.perf_counter() - t0, method="stationary",
                        callback_time=self._kkt().eval_time - evaluated)
 
-    def _first_order(self, z, lam_g, lbz, ubz, lbg, ubg, p, second_order: bool = False) -> bool:
-        """z meets every bound, every row to ROW_TOL and the first-order conditions
-        (kkt.meets_first_order) of the problem with these limits, and where `second_order` the
-        second-order one with the multipliers lam_g (kkt.curved_upwards)."""
-        _, g, J, grad, H = self._kkt().evaluate(z, p, lam_g)
+    def _first_order(self, z, lam_g, lbz, ubz, lbg, ubg, p, second_order: bool = False) -> float | None:
+        """The objective's value at z where z meets every bound, every row to ROW_TOL and the
+        first-order conditions (kkt.meets_first_order) of the problem with these limits, and
+        where `second_order` the second-order one with the multipliers lam_g
+        (kkt.curved_upwards); else None."""
+        f, g, J, grad, H = self._kkt().evaluate(z, p, lam_g)
         inside = (np.all(z >= lbz) and np.all(z <= ubz) and np.all(g <= ubg + ROW_TOL * np.maximum(1.0, np.abs(ubg)))
                   and np.all(g >= lbg - ROW_TOL * np.maximum(1.0, np.abs(lbg))))
-        return (bool(inside) and meets_first_order(grad, J, z, g, lbz, ubz, lbg, ubg)
-                and (not second_order or curved_upwards(H, J, z, g, lbz, ubz, lbg, ubg)))
+        ok = (inside and meets_first_order(grad, J, z, g, lbz, ubz, lbg, ubg)
+              and (not second_order or curved_upwards(H, J, z, g, lbz, ubz, lbg, ubg)))
+        return f if ok else None
 
     def _limits(self, weights: Mapping[str, float], fixed, box, eps):
         """(lbz, ubz, lbg, ubg, p) of a solve at the study's parameters (``solve``'s, without

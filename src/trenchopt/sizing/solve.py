@@ -120,13 +120,13 @@ def solve_lexicographic(study: Study, objective: Sequence[str], *, method: str =
             # fixed front, whose cold start from there found T_act 18.7 kN m, not the 203 kN m
             # the earlier stage had left)
             polished = _counted(solver, problem.solve({name: 1.0}, fixed=integers, eps=bounds, start=final, hot=False))
-        if not polished.success:
-            notes.append(f"the tie-break of {name} failed ({polished.status}): {name} is where the earlier "
-                         "stages left it")
         if polished.success:
             final = polished
             value = polished.f * problem.objective_scale[problem.objectives.index(name)]
             bounds[name] = value + LEXICOGRAPHIC_RTOL * max(abs(value), 1e-12)
+        else:
+            notes.append(f"the tie-break of {name} failed ({polished.status}): {name} is where the earlier "
+                         "stages left it")
     # multipliers of the first objective at the final integer choice: the first stage's own
     # solve when it chose the same integers (its optimum value is the same), else a re-solve
     primary = stages[0].solution
