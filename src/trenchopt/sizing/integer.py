@@ -315,8 +315,11 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
                              root_starts(problem, start, extra_starts, empty_regions, sliver, neighbour), root)
     if not names:  # one continuous problem: the best of its basins
         sol = None
+        regions, at = r_regions(problem), _roots_by_region(solved)
         for alt, region in solved:
-            if region:  # on the whole range of R from its point, as each region's leaves below
+            # on the whole range of R from its point, as each region's leaves below; not where
+            # the fall would go on past the next interval's root, as that root's own does
+            if region and not _falls_past(problem, at, regions, regions.index(region["R"])):
                 alt = _off_region_edge(node, problem, alt, region["R"])
             if sol is None or alt.f < sol.f - _tie(sol.f):
                 sol = alt
@@ -550,24 +553,36 @@ def _beyond_edges(problem: SizingProblem, node, solved, box: dict) -> list[tuple
     had been added (the 34-point front's point 16): with the slivers on the interior point too
     (SizingProblem.solve), that root changed no point of the 105 reference fronts, and cost the
     exact 50-point front 6 % (README, "Benchmarks"); it is gone."""
-    regions = r_regions(problem)
-    at = {region["R"]: sol for sol, region in solved if region}
+    regions, at = r_regions(problem), _roots_by_region(solved)
     found = []
     for k, region in enumerate(regions):
         sol = at.get(region)
-        if sol is None:
+        side = _edge_held(problem, sol, region) if sol is not None else 0
+        if not side or regions[k + side] not in at or _falls_past(problem, at, regions, k):
             continue
-        for side in (-1, 1):
-            beyond = k + side
-            if not 0 <= beyond < len(regions) or _edge_held(problem, sol, region) != side:
-                continue
-            after = at.get(regions[beyond])
-            if after is None or _edge_held(problem, after, regions[beyond]) == side:
-                continue
-            fall = node(_held(problem, sol, region), box=box or None, root=True)
-            if fall.success:
-                found.append((fall, {}))
+        fall = node(_held(problem, sol, region), box=box or None, root=True)
+        if fall.success:
+            found.append((fall, {}))
     return found
+
+
+def _roots_by_region(solved) -> dict[tuple, NLPSolution]:
+    """The roots of `solved` (``_roots``) solved on an interval of R, by their interval."""
+    return {region["R"]: sol for sol, region in solved if region}
+
+
+def _falls_past(problem: SizingProblem, at: Mapping[tuple, NLPSolution], regions: list[tuple], k: int) -> bool:
+    """The root of interval `k` of R (`at`: the roots by interval of `regions`) is held on an
+    edge it shares with the next interval (``_edge_held``), whose own root is held on its far
+    edge the same way: a fall on the whole range of R from the first root goes on past the
+    next interval, as that root's own fall does, and is not solved. A heuristic (the
+    relaxation could hold a minimum inside the next interval that its root's solve did not
+    land in): the 36 reference fronts with m and n fixed are the same with it as without, to
+    the bit, and 130 fronts of m and n fixed in 45 members of the random family to 4e-13 in
+    mass (README, "Benchmarks"); it saves 78 of the 50-point fixed front's 130 falls."""
+    side = _edge_held(problem, at[regions[k]], regions[k]) if regions[k] in at else 0
+    after = at.get(regions[k + side]) if side else None
+    return after is not None and _edge_held(problem, after, regions[k + side]) == side
 
 
 def _held(problem: SizingProblem, sol: NLPSolution, region: tuple) -> NLPSolution:
