@@ -37,10 +37,18 @@ def _libraries(cache):
 def test_every_function_equals_the_interpreters_to_the_bit(cache):
     """Newton's evaluation (f, g, J, grad, Hessian), of the NLP and of the elastic NLP, and each
     reading of a result, at 200 random points around the start with random multipliers; and
-    Ipopt's solves, cold, warm and elastic: the same bits compiled and interpreted."""
+    Ipopt's solves, cold, warm and elastic: the same bits compiled and interpreted. The
+    compiled evaluations are the kernels' own calls of the library's C functions (DIRECT),
+    timed by their clock, the interpreter's the callback's."""
+    from trenchopt.sizing import kkt_kernels as kernels
+
     study = reference()
     plain, fast = SizingProblem(study), SizingProblem(study)
     assert fast.compile() and fast.compiled and not plain.compiled
+    for elastic in (False, True):
+        assert fast._kkt(elastic)._model_call[kernels.MODE] == kernels.DIRECT
+        assert plain._kkt(elastic)._model_call[kernels.MODE] == kernels.CALLBACK_MODE
+    before = fast._kkt().eval_time
     rng = np.random.default_rng(3)
     p = np.concatenate([plain.p0, plain._weights({"mass": 1.0})])
     for _ in range(200):
@@ -58,6 +66,7 @@ def test_every_function_equals_the_interpreters_to_the_bit(cache):
         for a, b in zip(plain._lagrangian_grad_p.values(z, p, lam), fast._lagrangian_grad_p.values(z, p, lam)):
             assert np.array_equal(a, b, equal_nan=True)
         assert plain.design(z) == fast.design(z)
+    assert fast._kkt().eval_time > before
     cold = [pb.solve({"mass": 1.0}) for pb in (plain, fast)]
     warm = [pb.solve({"mass": 1.0}, start=c, eps={"-vdot": -0.021}) for pb, c in zip((plain, fast), cold)]
     elastic = [pb.solve({"mass": 1.0}, elastic=True, eps={"-vdot": -0.03}) for pb in (plain, fast)]

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from trenchopt.sizing.kkt import ActiveSetNewton
+from trenchopt.sizing.kkt_kernels import FUNCTION
 from trenchopt.sizing.problem import INTERIOR_STATUS, SizingProblem
 
 from sizing_studies import reference
@@ -73,7 +74,7 @@ def _kernel(newton: ActiveSetNewton, z0, lbx, ubx, lbg, ubg):
     from trenchopt.sizing.kkt import INTERIOR_ITERATIONS
 
     z, lam_g, lam_x = np.empty(newton.n), np.empty(newton.m), np.empty(newton.n)
-    status, _, iterations = interior_kernels.solve(newton._address, newton._in, newton._valid, *newton._out, z0,
+    status, _, iterations = interior_kernels.solve(newton._model_call, newton._in, newton._valid, *newton._out, z0,
                                                    lbx, ubx, lbg, ubg, np.zeros(1), INTERIOR_ITERATIONS, z, lam_g,
                                                    lam_x)
     return status, z, lam_g, lam_x, iterations
@@ -129,10 +130,10 @@ def test_a_ctrl_c_pending_as_the_interior_point_calls_back_is_raised(python_sigi
     z0, _, _, lbx, ubx, lbg, ubg, p = args
     callback = newton._address
     interrupting = _interrupting(callback)
-    newton._address = interrupting.address
+    newton._model_call[FUNCTION] = interrupting.address
     with pytest.raises(KeyboardInterrupt):
         newton.interior(z0, lbx, ubx, lbg, ubg, p)
-    newton._address = callback
+    newton._model_call[FUNCTION] = callback
     found = newton.interior(z0, lbx, ubx, lbg, ubg, p)
     assert found is not None and np.allclose(found.z, [1.0, 0.0], rtol=0, atol=1e-10)
 

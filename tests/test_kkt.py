@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from trenchopt.sizing.kkt_kernels import FUNCTION
 from trenchopt.sizing.problem import SizingProblem
 
 from sizing_studies import reference
@@ -290,11 +291,11 @@ def test_a_ctrl_c_pending_as_the_compiled_re_solve_calls_back_is_raised_not_lost
         monkeypatch.setattr(sys, "unraisablehook", kkt._unraisable)
     else:
         monkeypatch.setattr(sys, "unraisablehook", handed_on.append)
-    newton._address = interrupting.address
+    newton._model_call[FUNCTION] = interrupting.address
     with pytest.raises(KeyboardInterrupt):
         newton.solve(*args)
     assert len(handed_on) == (0 if hook == "trenchopt's" else 1)
-    newton._address = callback
+    newton._model_call[FUNCTION] = callback
     found = newton.solve(*args)
     assert found is not None and np.allclose(found.z, [1.0, 0.0], rtol=0, atol=1e-12)
     assert capfd.readouterr().err == ""
@@ -309,10 +310,10 @@ def test_an_interrupt_as_an_evaluation_begins_leaves_no_stale_values(python_sigi
     assert newton.evaluate(np.zeros(2), np.zeros(1), np.zeros(1))[0] == 5.0
     callback = newton._address
     interrupting = _interrupting(callback)
-    newton._address = interrupting.address
+    newton._model_call[FUNCTION] = interrupting.address
     with pytest.raises(KeyboardInterrupt):
         newton.evaluate(np.ones(2), np.zeros(1), np.zeros(1))
-    newton._address = callback
+    newton._model_call[FUNCTION] = callback
     assert newton.evaluate(np.ones(2), np.zeros(1), np.zeros(1))[0] == 1.0
 
 
@@ -333,6 +334,24 @@ def test_an_interrupt_after_an_evaluation_finished_inside_the_callback_is_raised
         newton.solve(*args)
     found = newton.solve(*args)
     assert found is not None and np.allclose(found.z, [1.0, 0.0], rtol=0, atol=1e-12)
+
+
+def test_a_compiled_model_whose_c_function_fails_raises_an_error_not_an_interrupt():
+    """A model evaluated by the kernels' own call of its C function (DIRECT mode: a compiled
+    library) that returns an error: the re-solve raises a RuntimeError that says so, not the
+    KeyboardInterrupt that a failed callback means."""
+    import ctypes
+
+    from trenchopt.sizing import kkt_kernels as kernels
+
+    newton, args = _toy_newton()
+    failing = kernels.GENERATED(lambda arg, res, iw, w, mem: 1)
+    direct = kernels.direct_call(ctypes.cast(failing, ctypes.c_void_p).value, newton._in, newton._out, 1, 5, 0, 0)
+    if direct is None:
+        pytest.skip("no clock_gettime here: the kernels call the model back instead")
+    newton._model_call, newton._kept = direct[:2]
+    with pytest.raises(RuntimeError, match="compiled model's evaluation failed"):
+        newton.solve(*args)
 
 
 def test_crossed_bounds_give_no_verified_point():

@@ -28,8 +28,9 @@ where the interior point does not converge, or neither verifies, Ipopt solves as
 decides that a problem is infeasible itself: on the elastic NLP its verified optimum is the
 least relaxation of the rows, which decides a node's feasibility as Ipopt's would (problem.py).
 
-The model is evaluated by kkt_kernels.evaluate (the same callback into CasADi's function),
-the evaluation's arrays holding f, g, J, grad f and the Hessian of f + lam'g.
+The model is evaluated by kkt_kernels.evaluate (CasADi's compiled function called directly,
+or the callback into its interpreter), the evaluation's arrays holding f, g, J, grad f and
+the Hessian of f + lam'g.
 """
 from __future__ import annotations
 
@@ -53,7 +54,7 @@ DELTA_FIRST, DELTA_MIN, DELTA_MAX = 1e-4, 1e-20, 1e40  # the Hessian's regularis
 
 
 @njit(cache=True, error_model="numpy")
-def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, max_iter,
+def solve(call, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, max_iter,
           z_out, lam_g_out, lam_x_out):
     """The interior point's approximate optimum from the primal point z0: (FOUND, f,
     iterations) with the point and its multipliers (CasADi's signs: lam_g > 0 where a row is
@@ -71,7 +72,7 @@ def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, m
     x = np.minimum(np.maximum(z0, lbx), ubx)
     _push(x, lbx, ubx, has_lx, has_ux)
     y = np.zeros(m)
-    if not evaluate(address, inputs, valid, x, p, y):
+    if not evaluate(call, inputs, valid, x, p, y):
         return EVALUATION_FAILED, 0.0, 0
     s = np.where(slack, g, 0.0)
     _push(s, lbg, ubg, has_ls, has_us)
@@ -137,7 +138,7 @@ def solve(address, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, m
         sx, ss, sy = dx, ds, dy  # the step tried: Newton's, or a second-order correction
         while True:
             x, s, y = x0 + trial_alpha * sx, s0 + trial_alpha * ss, y0 + trial_alpha * sy
-            if not evaluate(address, inputs, valid, x, p, y):
+            if not evaluate(call, inputs, valid, x, p, y):
                 return EVALUATION_FAILED, 0.0, iteration
             verdict, theta_t, augment = _acceptable(f[0], g, x, s, mu, alpha, theta, phi, slope, theta_max,
                                                     theta_min, filter_theta, filter_phi, kept, lbx, ubx, lbg, ubg,

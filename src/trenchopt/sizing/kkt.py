@@ -79,23 +79,35 @@ class ActiveSetNewton:
         self._valid = np.zeros(1, np.int64)  # 1: the output arrays hold the evaluation at self._in
         self._callback = _callback_of(self)  # the compiled solve calls it back for each evaluation
         self._address = ctypes.c_void_p.from_buffer(self._callback).value  # (a cast keeps a cycle)
+        self._seconds = 0.0  # spent evaluating the model before the kernels' own count (_model_call)
+        self._model_call, self._kept = kernels.callback_call(self._address), ()
         self.use(ca.Function("kkt_parts", [inputs], parts))
-        self.eval_time = 0.0  # seconds spent evaluating the NLP's functions, in all solves
 
-    def use(self, parts: ca.Function) -> None:
-        """Evaluate the KKT parts by `parts` from now on (the same function compiled: compiled.py)."""
+    def use(self, parts: ca.Function, library: str | None = None) -> None:
+        """Evaluate the KKT parts by `parts` from now on: the same function compiled (compiled.py)
+        where `library` is the shared library that holds it, whose C function the compiled
+        solves then call themselves (kkt_kernels.direct_call), else through the callback."""
         self.parts = parts
         self._buffer, self._call = parts.buffer()
         self._buffer.set_arg(0, memoryview(self._in))
         for i, array in enumerate(self._out):
             self._buffer.set_res(i, memoryview(array.reshape(-1)))
+        self._seconds += self._model_call[kernels.NANOSECONDS] * 1e-9
+        direct = _direct_call(library, parts.name(), self._in, self._out) if library is not None else None
+        self._model_call, self._kept = direct[:2] if direct is not None else (kernels.callback_call(self._address), ())
         self._valid[0] = 0
+
+    @property
+    def eval_time(self) -> float:
+        """Seconds spent evaluating the NLP's functions, in all solves (the model's own cost: a
+        benchmark reads it), through the callback and by the compiled solves' own calls."""
+        return self._seconds + self._model_call[kernels.NANOSECONDS] * 1e-9
 
     def _evaluate_parts(self) -> None:
         """Evaluate the KKT parts at self._in into the output arrays, and say so (self._valid)."""
         t0 = time.perf_counter()
         self._call()
-        self.eval_time += time.perf_counter() - t0  # the model's own cost (a benchmark reads it)
+        self._seconds += time.perf_counter() - t0
         self._valid[0] = 1
 
     def evaluate(self, z, p, lam):
@@ -103,7 +115,7 @@ class ActiveSetNewton:
         compiled solve's own evaluation (kkt_kernels.evaluate), the last one kept where its
         inputs are the same. The function is pure: the memory changes no result."""
         _failure.error = None
-        _raise_kept(not kernels.evaluate(self._address, self._in, self._valid, *_arrays(z, p, lam)))
+        _raise_kept(not kernels.evaluate(self._model_call, self._in, self._valid, *_arrays(z, p, lam)), self._valid)
         f, g, J, grad, H = self._out
         return float(f[0]), g.copy(), J.copy(), grad.copy(), H.copy()
 
@@ -180,9 +192,9 @@ class ActiveSetNewton:
             return None  # crossed bounds: Ipopt calls the problem invalid
         _failure.error = None
         found, _, iterations = interior_kernels.solve(
-            self._address, self._in, self._valid, f, g, J, grad, H, *_arrays(z0), *arrays, INTERIOR_ITERATIONS,
+            self._model_call, self._in, self._valid, f, g, J, grad, H, *_arrays(z0), *arrays, INTERIOR_ITERATIONS,
             z, lam_g, lam_x)
-        _raise_kept(found == kernels.EVALUATION_FAILED)
+        _raise_kept(found == kernels.EVALUATION_FAILED, self._valid)
         if found != kernels.FOUND:
             return None
         exact = self._solve(z, lam_g, lam_x, *arrays, t0)
@@ -201,9 +213,9 @@ class ActiveSetNewton:
         z, lam_g, lam_x = np.empty(self.n), np.empty(self.m), np.empty(self.n)
         _failure.error = None
         found, value, iterations = kernels.solve(
-            self._address, self._in, self._valid, f, g, J, grad, H, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg,
+            self._model_call, self._in, self._valid, f, g, J, grad, H, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg,
             *_arrays(p), MAX_CHANGES, z, lam_g, lam_x)
-        _raise_kept(found == kernels.EVALUATION_FAILED)
+        _raise_kept(found == kernels.EVALUATION_FAILED, self._valid)
         if found != kernels.FOUND:
             return None
         return NewtonResult(z, lam_g, lam_x, value, iterations, time.perf_counter() - t0)
@@ -226,17 +238,38 @@ _FLOAT = np.dtype(float)
 _failure = threading.local()  # .error: the exception of this thread's last callback, until read
 
 
-def _raise_kept(failed: bool) -> None:
+def _raise_kept(failed: bool, valid: np.ndarray) -> None:
     """After a compiled call: raise the exception the callback kept, whatever the compiled code
-    made of its evaluation; or, where an evaluation `failed` with none kept, the interrupt that
-    Python raised as the callback was entered with another sys.unraisablehook in place (nothing
-    else stops it before its try)."""
+    made of its evaluation; or, where an evaluation `failed` with none kept, the error of the
+    compiled model's own C function (`valid` says so) or else the interrupt that Python raised
+    as the callback was entered with another sys.unraisablehook in place (nothing else stops it
+    before its try)."""
     error, _failure.error = _failure.error, None
+    if error is None and failed and valid[0] == kernels.FAILED_DIRECT:
+        error = RuntimeError("the compiled model's evaluation failed (its C function returned an error)")
     if error is not None or failed:
         try:
             raise error if error is not None else KeyboardInterrupt
         finally:
             error = None  # no cycle through this frame
+
+
+def _direct_call(library: str, name: str, inputs: np.ndarray, outputs) -> tuple | None:
+    """kkt_kernels.direct_call for the C function `name` of the shared library at `library`
+    (CasADi's generated code, with its work sizes from `name`_work), the library kept loaded
+    with it; None where it cannot be (then the callback)."""
+    try:
+        loaded = ctypes.CDLL(library)
+        function, work = getattr(loaded, name), getattr(loaded, f"{name}_work")
+    except (OSError, AttributeError):
+        return None
+    sizes = [ctypes.c_longlong() for _ in range(4)]  # casadi_int: long long in the generated code
+    work.argtypes, work.restype = [ctypes.POINTER(ctypes.c_longlong)] * 4, ctypes.c_int
+    if work(*sizes) != 0:
+        return None
+    direct = kernels.direct_call(ctypes.cast(function, ctypes.c_void_p).value, inputs, outputs,
+                                 *(size.value for size in sizes))
+    return None if direct is None else (direct[0], (*direct[1], loaded))
 
 
 def _callback_of(newton: ActiveSetNewton):

@@ -9,6 +9,12 @@ evaluates the model by calling back the C function at an address, which writes t
 into arrays the call was given (kkt.py's ctypes callback around CasADi's function, interpreted
 or compiled).
 
+Where the model is compiled (compiled.py), the kernel calls CasADi's generated C function
+itself (``evaluate``'s DIRECT mode, an address and its argument, result and work arrays in
+`call`), timing each call with clock_gettime: no Python runs inside a re-solve, where the
+callback into Python and back cost about 2 us an evaluation, five times the compiled model's
+own. The interpreter (no compiler) is evaluated through the callback (CALLBACK mode).
+
 The conventions are kkt.py's: an active set is a vector of +1 (at the upper bound), -1 (at
 the lower one) and 0 (inactive), over the rows (``rows``) and over the variables' bounds
 (``bounds``); a change of the active set is (kind, index, side) with kind ROW or BOUND, and
@@ -20,10 +26,12 @@ from __future__ import annotations
 import ctypes
 import signal
 import threading
+import time
 
 import numpy as np
 from llvmlite import ir
 from numba import njit, types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 TOL = 1e-10  # stationarity and active rows (scaled), as Ipopt's tol
@@ -34,6 +42,14 @@ ROUNDOFF = 1e-12  # a derivative this small against the largest of its kind is r
 NONE, ROW, BOUND, INVALID = -1, 0, 1, -2
 CONVERGED, STEPPED, FAILED, ERROR = 1, 0, -1, -2  # of Newton's steps; ERROR: an evaluation failed
 FOUND, NOT_FOUND, EVALUATION_FAILED = 1, 0, -1  # of solve: verified, not (then Ipopt), an error
+# `call` (an int64 array) says how the model is evaluated: its MODE, the FUNCTION's address,
+# in DIRECT mode the addresses of its argument (ARG) and result (RES) pointer arrays and its
+# integer (IW) and real (W) work, clock_gettime's (CLOCK) and its clock (CLOCK_ID); the
+# NANOSECONDS spent in its calls add up there
+MODE, FUNCTION, ARG, RES, IW, W, CLOCK, CLOCK_ID, NANOSECONDS = range(9)
+CALL_SIZE = 9
+CALLBACK_MODE, DIRECT = 0, 1  # int f(void) that evaluates and marks `valid` itself; CasADi's C function
+FAILED_DIRECT = -1  # valid[0] after a DIRECT call that returned an error
 
 
 @intrinsic
@@ -49,39 +65,81 @@ def _call(typingctx, address):
     return types.int32(address), codegen
 
 
+@intrinsic
+def _call_function(typingctx, address, arg, res, iw, w):
+    """Call CasADi's generated ``int f(const double** arg, double** res, long long* iw, double* w,
+    int mem)`` at `address` with these addresses (integers) and memory 0: its result, 0 where
+    it succeeded."""
+    if not all(isinstance(a, types.Integer) for a in (address, arg, res, iw, w)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        pointer = ir.IntType(8).as_pointer()
+        function = ir.FunctionType(ir.IntType(32), [pointer, pointer, pointer, pointer, ir.IntType(32)])
+        arguments = [builder.inttoptr(a, pointer) for a in args[1:]] + [ir.Constant(ir.IntType(32), 0)]
+        return builder.call(builder.inttoptr(args[0], function.as_pointer()), arguments)
+    return types.int32(address, arg, res, iw, w), codegen
+
+
+@intrinsic
+def _now(typingctx, address, clock_id):
+    """The time in nanoseconds of clock `clock_id` by ``int clock_gettime(int, struct timespec*)``
+    at `address` (a timespec: two 64-bit integers, seconds and nanoseconds)."""
+    if not (isinstance(address, types.Integer) and isinstance(clock_id, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        i32, i64 = ir.IntType(32), ir.IntType(64)
+        spec = cgutils.alloca_once(builder, ir.ArrayType(i64, 2))
+        function = ir.FunctionType(i32, [i32, spec.type])
+        builder.call(builder.inttoptr(args[0], function.as_pointer()), [builder.trunc(args[1], i32), spec])
+        zero, one = ir.Constant(i32, 0), ir.Constant(i32, 1)
+        seconds, nanoseconds = builder.load(builder.gep(spec, [zero, zero])), builder.load(builder.gep(spec, [zero, one]))
+        return builder.add(builder.mul(seconds, ir.Constant(i64, 1_000_000_000)), nanoseconds)
+    return types.int64(address, clock_id), codegen
+
+
 @njit(cache=True)
-def evaluate(address, inputs, valid, z, p, lam) -> bool:
-    """The model evaluated at (z, p, lam) into the arrays of the function at `address` (its
-    inputs `inputs`): False where the evaluation failed. The function sets valid[0] to 1 once
+def evaluate(call, inputs, valid, z, p, lam) -> bool:
+    """The model evaluated at (z, p, lam) into its arrays as `call` says (its inputs `inputs`):
+    False where the evaluation failed. In CALLBACK mode the function sets valid[0] to 1 once
     the evaluation is in the arrays, and nothing else says it succeeded: a Ctrl-C that Python
     delivers as a ctypes callback is entered, before the callback's own code runs, leaves its
-    result undefined. The last evaluation stands where its inputs were these and it succeeded."""
-    if stage(inputs, z, p, lam) and valid[0]:
+    result undefined. In DIRECT mode CasADi's function says so by its result (FAILED_DIRECT in
+    valid[0] where it failed). The last evaluation stands where its inputs were these and it
+    succeeded."""
+    if stage(inputs, z, p, lam) and valid[0] == 1:
         return True
     valid[0] = 0
-    _call(address)
+    if call[MODE] == DIRECT:
+        t0 = _now(call[CLOCK], call[CLOCK_ID])
+        status = _call_function(call[FUNCTION], call[ARG], call[RES], call[IW], call[W])
+        call[NANOSECONDS] += _now(call[CLOCK], call[CLOCK_ID]) - t0
+        valid[0] = 1 if status == 0 else FAILED_DIRECT
+    else:
+        _call(call[FUNCTION])
     return valid[0] == 1
 
 
 @njit(cache=True)
-def solve(address, inputs, valid, f, g, J, grad, H, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, max_changes,
+def solve(call, inputs, valid, f, g, J, grad, H, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, max_changes,
           z_out, lam_g_out, lam_x_out):
     """The verified KKT point near (z0, lam_g0, lam_x0) for these bounds and parameters, by
     Newton on an active set and up to `max_changes` changes of it (kkt.py's method): (FOUND,
     f, iterations) with the point and its multipliers written into z_out, lam_g_out and
-    lam_x_out, or (NOT_FOUND | EVALUATION_FAILED, 0.0, iterations). The function at `address`
-    evaluates f, g, J, grad and H into the arrays given (evaluate). Only numbers come back: no
+    lam_x_out, or (NOT_FOUND | EVALUATION_FAILED, 0.0, iterations). The model is evaluated into
+    the arrays f, g, J, grad and H as `call` says (evaluate). Only numbers come back: no
     array is made into a Python object on the way out, where numba runs Python code (a Ctrl-C
     delivered there became a SystemError)."""
     z, rows, bounds, lam = start_sets(z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg)
     lam_x = np.zeros(len(lam_x0))
     iterations = 0
-    if not evaluate(address, inputs, valid, z, p, lam):
+    if not evaluate(call, inputs, valid, z, p, lam):
         return EVALUATION_FAILED, 0.0, iterations
     for _ in range(max_changes + 1):
         independent(J, lam, lam_x0, rows, bounds, lbg, ubg, lbx, ubx)  # J of the current point
         hold(z, lam, rows, bounds, lbx, ubx)
-        done, z, lam, its = _newton(address, inputs, valid, g, J, grad, H, z, lam, rows, bounds, lbg, ubg, p)
+        done, z, lam, its = _newton(call, inputs, valid, g, J, grad, H, z, lam, rows, bounds, lbg, ubg, p)
         if done != CONVERGED:
             return (EVALUATION_FAILED if done == ERROR else NOT_FOUND), 0.0, iterations
         iterations += its
@@ -113,18 +171,18 @@ def solve(address, inputs, valid, f, g, J, grad, H, z0, lam_g0, lam_x0, lbx, ubx
 
 
 @njit(cache=True)
-def _newton(address, inputs, valid, g, J, grad, H, z, lam, rows, bounds, lbg, ubg, p):
+def _newton(call, inputs, valid, g, J, grad, H, z, lam, rows, bounds, lbg, ubg, p):
     """Newton's method on the KKT system of this active set from (z, lam): (CONVERGED, z, lam,
     iterations) with the evaluation at that point in the arrays, (FAILED, ...), or (ERROR, ...)
     where an evaluation failed."""
     free = bounds == 0
     z, lam = z.copy(), lam.copy()  # moved in place by the steps
-    if not evaluate(address, inputs, valid, z, p, lam):
+    if not evaluate(call, inputs, valid, z, p, lam):
         return ERROR, z, lam, 0
     act, target, step_vars = newton_setup(free, rows, lbg, ubg, J, grad, H)
     previous = np.inf
     for its in range(MAX_NEWTON + 1):
-        if its > 0 and not evaluate(address, inputs, valid, z, p, lam):
+        if its > 0 and not evaluate(call, inputs, valid, z, p, lam):
             return ERROR, z, lam, its
         done, previous = newton_step(z, lam, g, J, grad, H, act, target, step_vars, free, its, previous)
         if done != STEPPED:
@@ -541,21 +599,72 @@ def precompile() -> None:
         H[:] = 2.0 * np.eye(2)
         valid[0] = 1
         return 0
-    callback = CALLBACK(parts)
-    address = ctypes.cast(callback, ctypes.c_void_p).value
-    evaluate(address, inputs, valid, np.zeros(2), np.zeros(2), np.zeros(1))
-    lbx, ubx, lbg, ubg = np.full(2, -10.0), np.full(2, 10.0), np.array([-np.inf]), np.array([1.0])
-    z, lam_g, lam_x = np.zeros(2), np.zeros(1), np.zeros(2)
-    found = solve(address, inputs, valid, f, g, J, grad, H, np.zeros(2), np.zeros(1), np.zeros(2),
-                  lbx, ubx, lbg, ubg, np.array([2.0, 1.0]), 4, z, lam_g, lam_x)
-    if found[0] != FOUND or not np.allclose(z, [1.0, 0.0]):  # a broken build
-        raise RuntimeError(f"the compiled Newton re-solve failed its check: {found}, z = {z}")
+    def generated(arg, res, iw, w, mem) -> int:  # the same, as CasADi's generated C function
+        inputs[:] = np.ctypeslib.as_array(arg[0], (5,))
+        parts()
+        for result, array in zip(res[:5], (f, g, J, grad, H)):
+            np.ctypeslib.as_array(result, (array.size,))[:] = array.reshape(-1)
+        return 0
     from . import interior_kernels  # (it imports this module's evaluate)
 
-    found = interior_kernels.solve(address, inputs, valid, f, g, J, grad, H, np.zeros(2), lbx, ubx, lbg, ubg,
-                                   np.array([2.0, 1.0]), 60, z, lam_g, lam_x)
-    if found[0] != FOUND or not np.allclose(z, [1.0, 0.0], atol=1e-8):
-        raise RuntimeError(f"the compiled interior-point solve failed its check: {found}, z = {z}")
+    callback, function = CALLBACK(parts), GENERATED(generated)
+    kept = direct_call(ctypes.cast(function, ctypes.c_void_p).value, inputs, (np.zeros(1), np.zeros(1),
+                       np.zeros((1, 2)), np.zeros(2), np.zeros((2, 2))), 1, 5, 0, 0)
+    calls = [(callback_call(ctypes.cast(callback, ctypes.c_void_p).value), (f, g, J, grad, H))]
+    for call, outputs in calls + ([] if kept is None else [(kept[0], kept[2])]):
+        valid[0] = 0
+        evaluate(call, inputs, valid, np.zeros(2), np.zeros(2), np.zeros(1))
+        lbx, ubx, lbg, ubg = np.full(2, -10.0), np.full(2, 10.0), np.array([-np.inf]), np.array([1.0])
+        z, lam_g, lam_x = np.zeros(2), np.zeros(1), np.zeros(2)
+        found = solve(call, inputs, valid, *outputs, np.zeros(2), np.zeros(1), np.zeros(2),
+                      lbx, ubx, lbg, ubg, np.array([2.0, 1.0]), 4, z, lam_g, lam_x)
+        if found[0] != FOUND or not np.allclose(z, [1.0, 0.0]):  # a broken build
+            raise RuntimeError(f"the compiled Newton re-solve failed its check: {found}, z = {z}")
+        found = interior_kernels.solve(call, inputs, valid, *outputs, np.zeros(2), lbx, ubx, lbg, ubg,
+                                       np.array([2.0, 1.0]), 60, z, lam_g, lam_x)
+        if found[0] != FOUND or not np.allclose(z, [1.0, 0.0], atol=1e-8):
+            raise RuntimeError(f"the compiled interior-point solve failed its check: {found}, z = {z}")
+    if kept is not None and kept[0][NANOSECONDS] <= 0:
+        raise RuntimeError("the compiled re-solve's clock did not count its evaluations")
 
 
-CALLBACK = ctypes.CFUNCTYPE(ctypes.c_int)  # the model's evaluation, as ``solve`` calls it
+CALLBACK = ctypes.CFUNCTYPE(ctypes.c_int)  # the model's evaluation in CALLBACK mode
+_REALS = ctypes.POINTER(ctypes.POINTER(ctypes.c_double))
+GENERATED = ctypes.CFUNCTYPE(ctypes.c_int, _REALS, _REALS, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int)
+
+
+def _clock() -> tuple[int, int] | None:
+    """clock_gettime's address and the monotonic clock's id, or None (no such C function here)."""
+    try:
+        return ctypes.cast(ctypes.CDLL(None).clock_gettime, ctypes.c_void_p).value, time.CLOCK_MONOTONIC
+    except (AttributeError, OSError, TypeError):
+        return None
+
+
+_CLOCK_GETTIME = _clock()
+
+
+def callback_call(address: int) -> np.ndarray:
+    """`call` (evaluate) for the callback ``int f(void)`` at `address`."""
+    call = np.zeros(CALL_SIZE, np.int64)
+    call[MODE], call[FUNCTION] = CALLBACK_MODE, address
+    return call
+
+
+def direct_call(address: int, inputs: np.ndarray, outputs, sz_arg: int, sz_res: int, sz_iw: int,
+                sz_w: int) -> tuple[np.ndarray, tuple, tuple] | None:
+    """`call` (evaluate) for CasADi's generated C function at `address`, of one input (`inputs`)
+    and the results `outputs` (arrays, each written whole, column-major), with its work sizes;
+    with what it points into, to be kept alive while it is used, and the outputs. None where
+    this machine has no clock_gettime (then the callback: callback_call)."""
+    if _CLOCK_GETTIME is None:
+        return None
+    arg, res = np.zeros(max(sz_arg, 1), np.uint64), np.zeros(max(sz_res, len(outputs)), np.uint64)
+    arg[0] = inputs.ctypes.data
+    for i, array in enumerate(outputs):
+        res[i] = array.ctypes.data
+    iw, w = np.zeros(max(sz_iw, 1), np.int64), np.zeros(max(sz_w, 1))
+    call = np.zeros(CALL_SIZE, np.int64)
+    call[MODE], call[FUNCTION], call[CLOCK], call[CLOCK_ID] = DIRECT, address, *_CLOCK_GETTIME
+    call[ARG], call[RES], call[IW], call[W] = arg.ctypes.data, res.ctypes.data, iw.ctypes.data, w.ctypes.data
+    return call, (arg, res, iw, w, inputs, outputs), outputs

@@ -406,8 +406,8 @@ class SizingProblem:
             setattr(self, name, reading)
         self._outputs = outputs
         self._libraries = libraries
-        self._kkt().use(parts)
-        self._kkt(elastic=True).use(elastic_parts)
+        self._kkt().use(parts, library)
+        self._kkt(elastic=True).use(elastic_parts, libraries[ELASTIC_LIBRARY])
         self._solvers.clear()  # the others built again, on the libraries, as they are asked for
         self._solvers.update(solvers)
 
