@@ -107,12 +107,20 @@ def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolutio
     every child Newton could not take was infeasible along the exact reference front), where
     before it was consulted only after Ipopt had failed: a local verdict either way. On 40
     random-family members (m, n <= 8) all 139 such children had the old path's verdict (32
-    infeasible, 107 feasible with the same value)."""
+    infeasible, 107 feasible with the same value).
+
+    The same for an interval's root from a solution nearby (`limit`, a start: a front's
+    previous point's root there), after the interior point too (``SizingProblem.quick_solve``):
+    where neither takes it, the interval is mostly one the front has left, which Ipopt's
+    limited solve then failed to prove in 50 iterations before the elastic problem did (the
+    50-point front with m and n fixed, 12 ms of its 134). The 105 reference fronts and 130 of
+    the random family's with m and n fixed are the same with it as without."""
     check = None  # the elastic problem from the same start, solved once
-    tried = False  # Newton was tried from `start` and did not verify (elastic_first): not again below
-    if (elastic_first and problem.newton and start is not None and not thorough and not kw.get("elastic")
-            and not kw.get("sliver")):
-        quick = problem.newton_solve(kw["weights"], start, fixed=kw.get("fixed"), box=kw.get("box"), eps=kw.get("eps"))
+    tried = False  # the fast paths were tried from `start` and did not verify: not again below
+    if ((elastic_first or limit) and problem.newton and start is not None and not thorough
+            and not kw.get("elastic") and not kw.get("sliver")):
+        quick = (problem.newton_solve if elastic_first else problem.quick_solve)(
+            kw["weights"], start, fixed=kw.get("fixed"), box=kw.get("box"), eps=kw.get("eps"))
         if quick is not None:
             return record.record(quick)
         check = record.record(problem.solve(start=start, hot=False, **{**kw, "elastic": True}))

@@ -570,6 +570,18 @@ class SizingProblem:
         point near `start`, or None where Newton does not verify one (or is off)."""
         return self._newton_from(start, *self._limits(weights, fixed, box, eps))
 
+    def quick_solve(self, weights: Mapping[str, float], start: NLPSolution, *, fixed=None, box=None,
+                    eps: Mapping[str, float] | None = None) -> NLPSolution | None:
+        """The warm re-solve of ``solve`` by its fast paths alone: Newton from `start`, then the
+        compiled interior point from its point; None where neither verifies one (or Newton is
+        off): then Ipopt."""
+        if not self.newton or start.elastic:
+            return None
+        lbz, ubz, lbg, ubg, p = self._limits(weights, fixed, box, eps)
+        t0, evaluated = time.perf_counter(), self._kkt().eval_time
+        return (self._newton_from(start, lbz, ubz, lbg, ubg, p)
+                or self._interior_from(np.clip(start.z[: self.n_vars], lbz, ubz), lbz, ubz, lbg, ubg, p, t0, evaluated))
+
     def _newton_from(self, start: NLPSolution, lbz, ubz, lbg, ubg, p) -> NLPSolution | None:
         if not self.newton or start.elastic:
             return None
