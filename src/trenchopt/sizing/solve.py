@@ -232,16 +232,21 @@ def _result(problem: SizingProblem, study: Study, objective, final: NLPSolution,
     multipliers = lam * problem.objective_scale[k0] / problem.row_scale
     dJ_dp = problem.parameter_gradient(primary, {primary_name: 1.0}) * problem.objective_scale[k0]
     p = problem.p0
-    elasticity_of = {name: float(dJ_dp[i] * p[i] / J0) if J0 != 0 else math.nan
-                     for i, name in enumerate(problem.param_names)}
+    nan = [math.nan] * len(p)
+    elasticity_of = dict(zip(problem.param_names, (dJ_dp * p / J0).tolist() if J0 != 0 else nan))
     terms = problem.row_elasticity_terms(primary) * problem.objective_scale[k0]
-    row_elasticity = [float(terms[i, problem.param_names.index(r.limit_param)] * p[problem.param_names.index(
-        r.limit_param)] / J0) if r.limit_param in problem.param_names and J0 != 0 else math.nan
-        for i, r in enumerate(problem.rows)]
+    index = {name: i for i, name in enumerate(problem.param_names)}
     own = {r.row.name for r in study.rows}  # a study's own row with a constant limit: d ln J / d ln limit
-    row_elasticity = [(-1.0 if r.sense == "<=" else 1.0) * float(multipliers[i] * limits[i] / J0)
-                      if r.name in own and r.limit_param is None and J0 != 0 else row_elasticity[i]
-                      for i, r in enumerate(problem.rows)]
+    own_elasticity = (multipliers * limits / J0).tolist() if J0 != 0 else nan
+    row_elasticity = []
+    for i, r in enumerate(problem.rows):
+        if J0 != 0 and r.name in own and r.limit_param is None:
+            row_elasticity.append((-1.0 if r.sense == "<=" else 1.0) * own_elasticity[i])
+        elif J0 != 0 and r.limit_param in index:
+            k = index[r.limit_param]
+            row_elasticity.append(float(terms[i, k] * p[k] / J0))
+        else:
+            row_elasticity.append(math.nan)
     rows = constraint_table(problem.rows, values, limits, problem.row_scale, multipliers, row_elasticity,
                             scaled_multipliers=lam, outputs=outputs)
     objective_values = {k: outputs[k.lstrip("-")] * (-1 if k.startswith("-") else 1) for k in objective}
@@ -262,15 +267,16 @@ def constraint_table(rows: Sequence[Row], values, limits, scales, multipliers, e
     every table (a zero limit referred to W or the total mass of `outputs`)."""
     table = []
     scaled = scaled_multipliers if scaled_multipliers is not None else np.zeros(len(rows))
-    for row, v, l, s, mult, e, lam in zip(rows, values, limits, scales, multipliers, elasticities, scaled):
+    # on Python floats (the same IEEE numbers as numpy's, at a fraction of the cost of its scalars)
+    columns = (np.asarray(a, dtype=float).tolist() for a in (values, limits, scales, multipliers, elasticities, scaled))
+    for row, v, l, s, mult, e, lam in zip(rows, *columns):
         margin = (l - v) if row.sense == "<=" else (v - l)
         rel = relative_of(margin, l, row.quantity, outputs or {})
         e = 0.0 if math.isfinite(e) and abs(e) < 1e-9 else e
         table.append(ConstraintResult(
-            name=row.name, quantity=row.quantity, sense=row.sense, value=float(v), limit=float(l),
-            margin=float(margin), rel_margin=float(rel), active=bool(abs(margin) / s <= ACTIVE_TOL or lam > SENSITIVE),
-            multiplier=float(max(mult, 0.0)), elasticity=float(e), limit_param=row.limit_param,
-            meaning=row.meaning))
+            name=row.name, quantity=row.quantity, sense=row.sense, value=v, limit=l, margin=margin,
+            rel_margin=float(rel), active=abs(margin) / s <= ACTIVE_TOL or lam > SENSITIVE,
+            multiplier=max(mult, 0.0), elasticity=e, limit_param=row.limit_param, meaning=row.meaning))
     return tuple(table)
 
 
