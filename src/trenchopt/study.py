@@ -8,6 +8,7 @@ A study is a TOML file (or a :class:`Study` built in Python). Every model input 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -218,10 +219,11 @@ class Study:
                 f"{len(self.parameters)} parameters, {len(self.constraints)} constraints"
                 + "".join(f", {e}" for e in extra if e) + ")")
 
-    @property
+    @functools.cached_property
     def hash(self) -> str:
         """sha256 (16 hex digits) of the study file's text, and of the changes made to it since
-        (so a fixed or re-limited study is told apart); of its content if built in Python."""
+        (so a fixed or re-limited study is told apart); of its content if built in Python. Made
+        once (a study does not change; every result carries it)."""
         text = self.source or json.dumps(self.to_dict(), sort_keys=True, default=str)
         if self.changes:
             text += "\n# changes\n" + "\n".join(self.changes)

@@ -13,6 +13,7 @@ unresolved (an integer choice), and the result says how many there were.
 """
 from __future__ import annotations
 
+import functools
 import heapq
 import itertools
 import math
@@ -277,13 +278,20 @@ class AnchorRoot:
     k: int
 
 
-def r_regions(problem: SizingProblem) -> list[tuple[float, float]]:
+def r_regions(problem: SizingProblem) -> tuple[tuple[float, float], ...]:
     """The R_REGIONS log-spaced intervals (lo, hi) of the drum radius's range (none if R is not free)."""
     var = problem.study.variables.get("R")
     if var is None or not var.upper > var.lower > 0:
-        return []
-    edges = var.lower * (var.upper / var.lower) ** (np.arange(R_REGIONS + 1) / R_REGIONS)
-    return [(float(lo), float(hi)) for lo, hi in zip(edges, edges[1:])]
+        return ()
+    return _log_intervals(var.lower, var.upper, R_REGIONS)
+
+
+@functools.lru_cache(maxsize=256)
+def _log_intervals(lower: float, upper: float, count: int) -> tuple[tuple[float, float], ...]:
+    """`count` log-spaced intervals (lo, hi) from `lower` to `upper` (asked for at every node of
+    every search: made once)."""
+    edges = lower * (upper / lower) ** (np.arange(count + 1) / count)
+    return tuple((float(lo), float(hi)) for lo, hi in zip(edges, edges[1:]))
 
 
 def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=None, elastic=False,

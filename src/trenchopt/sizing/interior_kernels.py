@@ -37,7 +37,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .kkt_kernels import EVALUATION_FAILED, FOUND, NOT_FOUND, evaluate
+from .kkt_kernels import EVALUATION_FAILED, FOUND, NOT_FOUND, evaluate, mat_t_vec, mat_vec
 
 TOL = 1e-10  # the scaled optimality error at which the point goes to Newton (kkt.py) to be made exact
 MU_INIT = 0.1  # Ipopt's defaults, as its fallback solves from a point alone use them
@@ -90,7 +90,7 @@ def solve(call, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, max_
             return NOT_FOUND, 0.0, iteration
         xl, xu, sl, su = x - lbx, ubx - x, s - lbg, ubg - s
         c = _residual(g, s, lbg, equal, slack)
-        Jy = J.T @ y
+        Jy = mat_t_vec(J, y)
         dual_x = grad + Jy - zl + zu
         dual_s = np.where(slack, -y - vl + vu, 0.0)
         scales = _scales(y, zl, zu, vl, vu, equal | slack, has_lx, has_ux, has_ls, has_us)
@@ -98,7 +98,7 @@ def solve(call, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, max_
                   has_ls, has_us) <= TOL:
             z_out[:] = x
             lam_g_out[:] = np.where(equal | slack, y, 0.0)
-            stationarity = grad + J.T @ lam_g_out
+            stationarity = grad + mat_t_vec(J, lam_g_out)
             lam_x_out[:] = np.where(free, zu - zl, -stationarity)
             return FOUND, f[0], iteration
         if iteration == max_iter:
@@ -293,7 +293,7 @@ def _step(H, J, sigma_x, sigma_s, r_x, r_s, c, fv, rows_e, rows_i, delta_last, f
     else:
         Z = np.eye(nf)
     reduced = Z.T @ M @ Z
-    reduced_rhs = Z.T @ (rhs - M @ particular)
+    reduced_rhs = mat_t_vec(Z, rhs - mat_vec(M, particular))
     if not (np.all(np.isfinite(reduced)) and np.all(np.isfinite(reduced_rhs))):
         return False, dx, dy, ds, 0.0, delta_last  # (overflow: every linear-algebra call below needs finite input)
     delta = delta_last if fixed else 0.0
@@ -314,13 +314,13 @@ def _step(H, J, sigma_x, sigma_s, r_x, r_s, c, fv, rows_e, rows_i, delta_last, f
     if delta > 0.0 and not fixed:
         delta_last = delta
     w = np.linalg.solve(L.T, np.linalg.solve(L, reduced_rhs)) if reduced.shape[0] else np.zeros(0)
-    step = particular + Z @ w
+    step = particular + mat_vec(Z, w)
     if not np.all(np.isfinite(step)):
         return False, dx, dy, ds, delta, delta_last
     for a in range(nf):
         M[a, a] += delta
     if me:
-        residual = rhs - M @ step
+        residual = rhs - mat_vec(M, step)
         if not np.all(np.isfinite(residual)):
             return False, dx, dy, ds, delta, delta_last
         multipliers = np.linalg.lstsq(A.T, residual, rcond=1e-12)[0]

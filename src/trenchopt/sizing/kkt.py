@@ -92,7 +92,7 @@ class ActiveSetNewton:
         self._buffer.set_arg(0, memoryview(self._in))
         for i, array in enumerate(self._out):
             self._buffer.set_res(i, memoryview(array.reshape(-1)))
-        self._seconds += self._model_call[kernels.NANOSECONDS] * 1e-9
+        self._seconds += self._model_call.item(kernels.NANOSECONDS) * 1e-9
         direct = _direct_call(library, parts.name(), self._in, self._out) if library is not None else None
         self._model_call, self._kept = direct[:2] if direct is not None else (kernels.callback_call(self._address), ())
         self._valid[0] = 0
@@ -101,7 +101,7 @@ class ActiveSetNewton:
     def eval_time(self) -> float:
         """Seconds spent evaluating the NLP's functions, in all solves (the model's own cost: a
         benchmark reads it), through the callback and by the compiled solves' own calls."""
-        return self._seconds + self._model_call[kernels.NANOSECONDS] * 1e-9
+        return self._seconds + self._model_call.item(kernels.NANOSECONDS) * 1e-9  # (a Python int: 4x as fast)
 
     def _evaluate_parts(self) -> None:
         """Evaluate the KKT parts at self._in into the output arrays, and say so (self._valid)."""
@@ -188,7 +188,7 @@ class ActiveSetNewton:
         f, g, J, grad, H = self._out
         z, lam_g, lam_x = np.empty(self.n), np.empty(self.m), np.empty(self.n)
         arrays = _arrays(lbx, ubx, lbg, ubg, p)
-        if not (np.all(arrays[0] <= arrays[1]) and np.all(arrays[2] <= arrays[3])):
+        if not ((arrays[0] <= arrays[1]).all() and (arrays[2] <= arrays[3]).all()):
             return None  # crossed bounds: Ipopt calls the problem invalid
         _failure.error = None
         found, _, iterations = interior_kernels.solve(
@@ -207,7 +207,7 @@ class ActiveSetNewton:
     def _solve(self, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, t0) -> NewtonResult | None:
         """`solve` on arrays already checked and converted; t0: when the solve began. None where
         bounds cross (Ipopt reports such a problem invalid; no point would verify)."""
-        if not (np.all(lbx <= ubx) and np.all(lbg <= ubg)):
+        if not ((lbx <= ubx).all() and (lbg <= ubg).all()):
             return None
         f, g, J, grad, H = self._out
         z, lam_g, lam_x = np.empty(self.n), np.empty(self.m), np.empty(self.n)

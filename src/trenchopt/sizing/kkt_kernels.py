@@ -307,7 +307,7 @@ def independent(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx):
         k = order[col]
         v = normals[:, col].copy()
         if kept:
-            v = v - basis[:kept].T @ (basis[:kept] @ v)
+            v = v - mat_t_vec(basis[:kept], mat_vec(basis[:kept], v))
         residual = np.sqrt(np.sum(v ** 2))
         if residual <= 1e-10 * max(1.0, np.sqrt(np.sum(normals[:, col] ** 2))):
             if rank_key[k] != 0:
@@ -364,7 +364,7 @@ def newton_step(z, lam, g, J, grad, H, act, target, step_vars, free, its, previo
     a, k = len(act), len(step_vars)
     lam_a = lam[act]
     JA = J[act]  # the active rows, every column
-    stationarity = grad + JA.T @ lam_a
+    stationarity = grad + mat_t_vec(JA, lam_a)
     r_d = stationarity[step_vars]
     r_p = g[act] - target
     scale_d = max(1.0, np.sum(np.abs(lam_a)) / (100.0 * a)) if a else 1.0
@@ -410,7 +410,7 @@ def linear_step(K, rhs):
     scale = max(1.0, np.max(np.abs(rhs))) if len(rhs) else 1.0
     try:
         step = np.linalg.solve(K, rhs)
-        if np.all(np.isfinite(step)) and (len(rhs) == 0 or np.max(np.abs(K @ step - rhs)) <= 1e-9 * scale):
+        if np.all(np.isfinite(step)) and (len(rhs) == 0 or np.max(np.abs(mat_vec(K, step) - rhs)) <= 1e-9 * scale):
             return True, step
     except Exception:  # singular (LAPACK's LU): least squares below
         pass
@@ -422,9 +422,32 @@ def linear_step(K, rhs):
 
 
 @njit(cache=True)
+def mat_vec(A, x):
+    """A @ x by a loop: numba's matrix product calls BLAS, whose call (an array made, its
+    arguments checked) costs more than a product of these sizes (tens of rows)."""
+    out = np.zeros(A.shape[0])
+    for i in range(A.shape[0]):
+        total = 0.0
+        for j in range(A.shape[1]):
+            total += A[i, j] * x[j]
+        out[i] = total
+    return out
+
+
+@njit(cache=True)
+def mat_t_vec(A, x):
+    """A.T @ x by a loop (mat_vec)."""
+    out = np.zeros(A.shape[1])
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            out[j] += A[i, j] * x[i]
+    return out
+
+
+@njit(cache=True)
 def bound_multipliers(grad, J, lam, bounds):
     """The variables' bound multipliers that make the Lagrangian stationary (0 off bound)."""
-    stationarity = grad + J.T @ lam
+    stationarity = grad + mat_t_vec(J, lam)
     return np.where(bounds != 0, -stationarity, 0.0)
 
 
@@ -501,7 +524,7 @@ def blocking(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx, kind, index, side)
         return -1, NONE, 0
     if not np.all(np.isfinite(alpha)):
         return -1, NONE, 0
-    if np.sqrt(np.sum((N @ alpha - entering) ** 2)) > 1e-9 * max(1.0, np.sqrt(np.sum(entering ** 2))):
+    if np.sqrt(np.sum((mat_vec(N, alpha) - entering) ** 2)) > 1e-9 * max(1.0, np.sqrt(np.sum(entering ** 2))):
         return 0, NONE, 0  # independent: it can simply join
     best, leave = np.inf, -1
     for c in range(a_r + a_b):

@@ -663,8 +663,8 @@ class SizingProblem:
         where `second_order` the second-order one with the multipliers lam_g
         (kkt.curved_upwards); else None."""
         f, g, J, grad, H = self._kkt().evaluate(z, p, lam_g)
-        inside = (np.all(z >= lbz) and np.all(z <= ubz) and np.all(g <= ubg + ROW_TOL * np.maximum(1.0, np.abs(ubg)))
-                  and np.all(g >= lbg - ROW_TOL * np.maximum(1.0, np.abs(lbg))))
+        inside = ((z >= lbz).all() and (z <= ubz).all() and (g <= ubg + ROW_TOL * np.maximum(1.0, np.abs(ubg))).all()
+                  and (g >= lbg - ROW_TOL * np.maximum(1.0, np.abs(lbg))).all())
         ok = (inside and meets_first_order(grad, J, z, g, lbz, ubz, lbg, ubg)
               and (not second_order or curved_upwards(H, J, z, g, lbz, ubz, lbg, ubg)))
         return f if ok else None

@@ -268,15 +268,15 @@ def constraint_table(rows: Sequence[Row], values, limits, scales, multipliers, e
     table = []
     scaled = scaled_multipliers if scaled_multipliers is not None else np.zeros(len(rows))
     # on Python floats (the same IEEE numbers as numpy's, at a fraction of the cost of its scalars)
-    columns = (np.asarray(a, dtype=float).tolist() for a in (values, limits, scales, multipliers, elasticities, scaled))
-    for row, v, l, s, mult, e, lam in zip(rows, *columns):
+    columns = (np.asarray(a, dtype=float).tolist() for a in (values, limits, scales, multipliers))
+    for row, v, l, s, mult, e, lam in zip(rows, *columns, elasticities, np.asarray(scaled, dtype=float).tolist()):
         margin = (l - v) if row.sense == "<=" else (v - l)
         rel = relative_of(margin, l, row.quantity, outputs or {})
         e = 0.0 if math.isfinite(e) and abs(e) < 1e-9 else e
         table.append(ConstraintResult(
             name=row.name, quantity=row.quantity, sense=row.sense, value=v, limit=l, margin=margin,
             rel_margin=float(rel), active=abs(margin) / s <= ACTIVE_TOL or lam > SENSITIVE,
-            multiplier=max(mult, 0.0), elasticity=e, limit_param=row.limit_param, meaning=row.meaning))
+            multiplier=max(mult, 0.0), elasticity=float(e), limit_param=row.limit_param, meaning=row.meaning))
     return tuple(table)
 
 
