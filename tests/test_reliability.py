@@ -110,6 +110,22 @@ def test_inverse_form_is_forms_inverse(study, optimum):
         form.performance(0, 9)
 
 
+def test_an_interrupt_casadi_swallowed_in_a_form_solve_is_raised_not_a_solver_failure(study, optimum):
+    """FORM's and inverse FORM's Ipopt solves go through interrupts.call_solver: an interrupt
+    CasADi swallowed (Ipopt then ends 'NonIpopt_Exception_Thrown', which a reliable sizing
+    reported as a solver failure, exit 4, at 1 of 14 random Ctrl-Cs of the command line) is
+    raised as the KeyboardInterrupt it was; the next solve runs as before."""
+    from trenchopt import interrupts
+
+    held = HeldDesign(study, optimum.design)
+    form, i = Form(held), _row(held, "drawbar_pull")
+    for solve in (lambda: form.row(i), lambda: form.performance(i, 2.0)):
+        interrupts._pending = True  # what the handler records where CasADi's frame was interrupted
+        with pytest.raises(KeyboardInterrupt):
+            solve()
+        assert solve() is not None
+
+
 def test_system_is_the_union_of_rows(study, optimum):
     """With e_c the only uncertain input every failing row fails above a threshold of e_c, so the
     rows' failure sets are nested and any-row-fails is the row that fails most, sample by sample."""

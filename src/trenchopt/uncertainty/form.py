@@ -31,6 +31,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
+from ..interrupts import call_solver
 from .distributions import normal_cdf
 from .limit_state import HeldDesign
 
@@ -106,8 +107,7 @@ class Form:
         w = np.zeros(len(held.rows))
         w[i] = 1.0
         params = np.concatenate([held.v0, held.p0, w, [sign]])
-        sol = self._solver(x0=u0, p=params, lbx=-U_BOX, ubx=U_BOX, lbg=0.0, ubg=np.inf)
-        stats = self._solver.stats()
+        sol, stats = call_solver(self._solver, dict(x0=u0, p=params, lbx=-U_BOX, ubx=U_BOX, lbg=0.0, ubg=np.inf))
         status, iterations = stats["return_status"], int(stats["iter_count"])
         u_star = np.array(sol["x"]).ravel()
         g_star = float(np.array(self._G(u_star, held.v0, held.p0)[0]).ravel()[i])
@@ -155,9 +155,9 @@ class Form:
         u0 = beta_target * grad / norm if norm > 0.0 else np.zeros(len(self.names))
         w = np.zeros(len(held.rows))
         w[i] = 1.0
-        sol = self._inverse(x0=u0, p=np.concatenate([held.v0, held.p0, w, [beta_target]]), lbx=-U_BOX, ubx=U_BOX,
-                            lbg=-np.inf, ubg=0.0)
-        status = self._inverse.stats()["return_status"]
+        sol, stats = call_solver(self._inverse, dict(x0=u0, p=np.concatenate([held.v0, held.p0, w, [beta_target]]),
+                                                     lbx=-U_BOX, ubx=U_BOX, lbg=-np.inf, ubg=0.0))
+        status = stats["return_status"]
         u_star = np.array(sol["x"]).ravel()
         g = -float(sol["f"])
         return PerformancePoint(held.rows[i].name, beta_target, status, g * held.scale[i] + held.tolerance[i],
