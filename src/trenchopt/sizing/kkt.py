@@ -18,8 +18,9 @@ they do not settle, or Newton does not converge, the caller falls back to Ipopt.
 decides that a problem is infeasible: only Ipopt does, or the elastic problem's least relaxation
 (whose optimum may be Newton's, problem.py), as a node's check.
 
-The method is compiled by numba (kkt_kernels.solve), one call a re-solve; it calls back into
-CasADi's function (interpreted, or compiled: compiled.py) for each evaluation of the model.
+The method is compiled by numba (kkt_kernels.solve), one call a re-solve; for each evaluation of
+the model it calls the compiled model's C function itself (compiled.py), or calls back into
+CasADi's interpreter where the model is not compiled.
 """
 from __future__ import annotations
 

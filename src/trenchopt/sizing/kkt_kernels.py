@@ -5,9 +5,8 @@ some thirty unknowns: each step is tiny, so what a plain numpy version costs is 
 per-call overhead (about 200 calls a re-solve, 1-2 us each), and a Python loop around compiled
 steps the loop's own (a dispatch of 1 us and more a call, a dozen calls a Newton iteration, a
 copy of each evaluation). Here the whole re-solve (``solve``) is one compiled call: it
-evaluates the model by calling back the C function at an address, which writes the evaluation
-into arrays the call was given (kkt.py's ctypes callback around CasADi's function, interpreted
-or compiled).
+evaluates the model by calling a C function at an address, which writes the evaluation into
+arrays the call was given.
 
 Where the model is compiled (compiled.py), the kernel calls CasADi's generated C function
 itself (``evaluate``'s DIRECT mode, an address and its argument, result and work arrays in
