@@ -133,6 +133,36 @@ def test_a_polish_skipped_at_a_stationary_start_keeps_ipopts_t_act(monkeypatch):
         assert same >= len(fast.results) - 5
 
 
+def test_a_root_on_the_studys_upper_bound_of_r_has_no_interval_beyond_it_to_fall_into():
+    """With R's upper bound 800.4 mm the last interval's upper edge is computed an ulp below
+    it (0.16 * (0.8004 / 0.16) = 0.8003999999999999), so a root on the study's own bound reads
+    as held on that interval's edge: the falls (integer._beyond_edges, _falls_past) look for no
+    interval past the last one (they raised an IndexError before this test)."""
+    from dataclasses import replace
+
+    from trenchopt.sizing import integer
+    from trenchopt.study import Study
+
+    from sizing_studies import reference_data
+
+    data = reference_data()
+    data["variables"]["R"]["upper"] = "800.4 mm"
+    problem = SizingProblem(Study.from_dict(data).fix("m", 15).fix("n", 6))
+    regions = integer.r_regions(problem)
+    assert regions[-1][1] < 0.8004  # the premise: the edge an ulp below the bound
+    cold = problem.solve(MASS)
+    z = cold.z.copy()
+    z[problem.index("R")] = problem.scaled("R", 0.8004)
+    on_bound = replace(cold, z=z)
+    assert integer._edge_held(problem, on_bound, regions[-1]) == 1
+    at = {regions[-1]: on_bound}
+    assert not integer._falls_past(problem, at, regions, len(regions) - 1)
+
+    def no_fall(*args, **kw):
+        raise AssertionError("no interval lies beyond the last one")
+    assert integer._beyond_edges(problem, no_fall, [(on_bound, {"R": regions[-1]})], {}) == []
+
+
 @pytest.mark.parametrize("k", [2, 3])
 def test_newton_follows_an_intervals_edge_out_to_the_local_minimum_beyond_it(k):
     """The m, n fixed study at the 10-point front's point 6 (vdot >= 0.018630 m^3/s): the root

@@ -574,7 +574,8 @@ def _beyond_edges(problem: SizingProblem, node, solved, box: dict) -> list[tuple
     for k, region in enumerate(regions):
         sol = at.get(region)
         side = _edge_held(problem, sol, region) if sol is not None else 0
-        if not side or regions[k + side] not in at or _falls_past(problem, at, regions, k):
+        if not side or not 0 <= k + side < len(regions) or regions[k + side] not in at \
+                or _falls_past(problem, at, regions, k):
             continue
         fall = node(_held(problem, sol, region), box=box or None, root=True)
         if fall.success:
@@ -597,7 +598,7 @@ def _falls_past(problem: SizingProblem, at: Mapping[tuple, NLPSolution], regions
     the bit, and 130 fronts of m and n fixed in 45 members of the random family to 4e-13 in
     mass (README, "Benchmarks"); it saves 78 of the 50-point fixed front's 130 falls."""
     side = _edge_held(problem, at[regions[k]], regions[k]) if regions[k] in at else 0
-    after = at.get(regions[k + side]) if side else None
+    after = at.get(regions[k + side]) if side and 0 <= k + side < len(regions) else None
     return after is not None and _edge_held(problem, after, regions[k + side]) == side
 
 
