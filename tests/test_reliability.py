@@ -117,13 +117,16 @@ def test_an_interrupt_casadi_swallowed_in_a_form_solve_is_raised_not_a_solver_fa
     raised as the KeyboardInterrupt it was; the next solve runs as before."""
     from trenchopt import interrupts
 
+    from trenchopt.uncertainty.form import CONVERGED
+
     held = HeldDesign(study, optimum.design)
     form, i = Form(held), _row(held, "drawbar_pull")
-    for solve in (lambda: form.row(i), lambda: form.performance(i, 2.0)):
+    for solve, solved in ((lambda: form.row(i), lambda row: row.kind == "beta" and row.solver_status in CONVERGED),
+                          (lambda: form.performance(i, 2.0), lambda point: point.status in CONVERGED)):
         interrupts._pending = True  # what the handler records where CasADi's frame was interrupted
         with pytest.raises(KeyboardInterrupt):
             solve()
-        assert solve() is not None
+        assert solved(solve())
 
 
 def test_system_is_the_union_of_rows(study, optimum):

@@ -37,6 +37,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+# numba caches a kernel by its own file: a change to these functions of kkt_kernels alone leaves
+# this module's cached kernels on the old ones (remove its __pycache__)
 from .kkt_kernels import EVALUATION_FAILED, FOUND, NOT_FOUND, evaluate, mat_t_vec, mat_vec
 
 TOL = 1e-10  # the scaled optimality error at which the point goes to Newton (kkt.py) to be made exact

@@ -646,8 +646,9 @@ def precompile() -> None:
                                        np.array([2.0, 1.0]), 60, z, lam_g, lam_x)
         if found[0] != FOUND or not np.allclose(z, [1.0, 0.0], atol=1e-8):
             raise RuntimeError(f"the compiled interior-point solve failed its check: {found}, z = {z}")
-    if kept is not None and kept[0][NANOSECONDS] <= 0:
-        raise RuntimeError("the compiled re-solve's clock did not count its evaluations")
+    global _CLOCK_GETTIME
+    if kept is not None and not 0 < kept[0][NANOSECONDS] < 10**9:  # the clock counted nothing, or nonsense
+        _CLOCK_GETTIME = None  # then the model is called back, compiled or not, and timed there
 
 
 CALLBACK = ctypes.CFUNCTYPE(ctypes.c_int)  # the model's evaluation in CALLBACK mode
@@ -656,7 +657,10 @@ GENERATED = ctypes.CFUNCTYPE(ctypes.c_int, _REALS, _REALS, ctypes.c_void_p, ctyp
 
 
 def _clock() -> tuple[int, int] | None:
-    """clock_gettime's address and the monotonic clock's id, or None (no such C function here)."""
+    """clock_gettime's address and the monotonic clock's id, or None: no such C function here,
+    or not an LP64 machine, whose struct timespec is the two 64-bit integers ``_now`` reads."""
+    if ctypes.sizeof(ctypes.c_long) != 8:
+        return None
     try:
         return ctypes.cast(ctypes.CDLL(None).clock_gettime, ctypes.c_void_p).value, time.CLOCK_MONOTONIC
     except (AttributeError, OSError, TypeError):
