@@ -379,7 +379,7 @@ def test_a_compiled_model_whose_c_function_fails_raises_an_error_not_an_interrup
     direct = kernels.direct_call(ctypes.cast(failing, ctypes.c_void_p).value, newton._in, newton._out, 1, 5, 0, 0)
     if direct is None:
         pytest.skip("no clock_gettime here: the kernels call the model back instead")
-    newton._model_call, newton._kept = direct[:2]
+    newton._model_call, newton._kept = direct
     with pytest.raises(RuntimeError, match="compiled model's evaluation failed"):
         newton.solve(*args)
 

@@ -95,7 +95,7 @@ class ActiveSetNewton:
             self._buffer.set_res(i, memoryview(array.reshape(-1)))
         self._seconds += self._model_call.item(kernels.NANOSECONDS) * 1e-9
         direct = _direct_call(library, parts.name(), self._in, self._out) if library is not None else None
-        self._model_call, self._kept = direct[:2] if direct is not None else (kernels.callback_call(self._address), ())
+        self._model_call, self._kept = direct if direct is not None else (kernels.callback_call(self._address), ())
         self._valid[0] = 0
 
     @property
@@ -189,8 +189,8 @@ class ActiveSetNewton:
         f, g, J, grad, H = self._out
         z, lam_g, lam_x = np.empty(self.n), np.empty(self.m), np.empty(self.n)
         arrays = _arrays(lbx, ubx, lbg, ubg, p)
-        if not ((arrays[0] <= arrays[1]).all() and (arrays[2] <= arrays[3]).all()):
-            return None  # crossed bounds: Ipopt calls the problem invalid
+        if _crossed(*arrays[:4]):
+            return None
         _failure.error = None
         found, _, iterations = interior_kernels.solve(
             self._model_call, self._in, self._valid, f, g, J, grad, H, *_arrays(z0), *arrays, INTERIOR_ITERATIONS,
@@ -208,7 +208,7 @@ class ActiveSetNewton:
     def _solve(self, z0, lam_g0, lam_x0, lbx, ubx, lbg, ubg, p, t0) -> NewtonResult | None:
         """`solve` on arrays already checked and converted; t0: when the solve began. None where
         bounds cross (Ipopt reports such a problem invalid; no point would verify)."""
-        if not ((lbx <= ubx).all() and (lbg <= ubg).all()):
+        if _crossed(lbx, ubx, lbg, ubg):
             return None
         f, g, J, grad, H = self._out
         z, lam_g, lam_x = np.empty(self.n), np.empty(self.m), np.empty(self.n)
@@ -220,6 +220,12 @@ class ActiveSetNewton:
         if found != kernels.FOUND:
             return None
         return NewtonResult(z, lam_g, lam_x, value, iterations, time.perf_counter() - t0)
+
+
+def _crossed(lbx, ubx, lbg, ubg) -> bool:
+    """A lower bound above its upper one (or not a number): Ipopt calls such a problem invalid,
+    and no point would verify."""
+    return not ((lbx <= ubx).all() and (lbg <= ubg).all())
 
 
 def _arrays(*arrays) -> tuple[np.ndarray, ...]:

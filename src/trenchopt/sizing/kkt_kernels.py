@@ -630,10 +630,10 @@ def precompile() -> None:
     from . import interior_kernels  # (it imports this module's evaluate)
 
     callback, function = CALLBACK(parts), GENERATED(generated)
-    kept = direct_call(ctypes.cast(function, ctypes.c_void_p).value, inputs, (np.zeros(1), np.zeros(1),
-                       np.zeros((1, 2)), np.zeros(2), np.zeros((2, 2))), 1, 5, 0, 0)
+    written = (np.zeros(1), np.zeros(1), np.zeros((1, 2)), np.zeros(2), np.zeros((2, 2)))  # by `generated`
+    kept = direct_call(ctypes.cast(function, ctypes.c_void_p).value, inputs, written, 1, 5, 0, 0)
     calls = [(callback_call(ctypes.cast(callback, ctypes.c_void_p).value), (f, g, J, grad, H))]
-    for call, outputs in calls + ([] if kept is None else [(kept[0], kept[2])]):
+    for call, outputs in calls + ([] if kept is None else [(kept[0], written)]):
         valid[0] = 0
         evaluate(call, inputs, valid, np.zeros(2), np.zeros(2), np.zeros(1))
         lbx, ubx, lbg, ubg = np.full(2, -10.0), np.full(2, 10.0), np.array([-np.inf]), np.array([1.0])
@@ -678,11 +678,11 @@ def callback_call(address: int) -> np.ndarray:
 
 
 def direct_call(address: int, inputs: np.ndarray, outputs, sz_arg: int, sz_res: int, sz_iw: int,
-                sz_w: int) -> tuple[np.ndarray, tuple, tuple] | None:
+                sz_w: int) -> tuple[np.ndarray, tuple] | None:
     """`call` (evaluate) for CasADi's generated C function at `address`, of one input (`inputs`)
     and the results `outputs` (arrays, each written whole, column-major), with its work sizes;
-    with what it points into, to be kept alive while it is used, and the outputs. None where
-    this machine has no clock_gettime (then the callback: callback_call)."""
+    with what it points into, to be kept alive while it is used. None where this machine has
+    no clock_gettime (then the callback: callback_call)."""
     if _CLOCK_GETTIME is None:
         return None
     arg, res = np.zeros(max(sz_arg, 1), np.uint64), np.zeros(max(sz_res, len(outputs)), np.uint64)
@@ -693,4 +693,4 @@ def direct_call(address: int, inputs: np.ndarray, outputs, sz_arg: int, sz_res: 
     call = np.zeros(CALL_SIZE, np.int64)
     call[MODE], call[FUNCTION], call[CLOCK], call[CLOCK_ID] = DIRECT, address, *_CLOCK_GETTIME
     call[ARG], call[RES], call[IW], call[W] = arg.ctypes.data, res.ctypes.data, iw.ctypes.data, w.ctypes.data
-    return call, (arg, res, iw, w, inputs, outputs), outputs
+    return call, (arg, res, iw, w, inputs, outputs)

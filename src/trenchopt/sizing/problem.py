@@ -506,10 +506,7 @@ class SizingProblem:
         # degenerate vertex, and ended there on multipliers of the wrong sign in 61 of 66
         # slivers along the exact reference front and in all of optimize's (0.8 ms each)
         if warm and not is_elastic and self.newton:
-            quick = None if sliver else self._newton_from(start, lbz, ubz, lbg, ubg, args["p"])
-            if quick is not None:
-                return quick
-            # the active set changed beyond what Newton mends: the compiled interior point from
+            # where the active set changed beyond what Newton mends: the compiled interior point from
             # the point alone, then Ipopt so (with its default barrier: measured 1.5 times as
             # fast here as a start with the multipliers; a sliver keeps the warm start: 1.8
             # times slower without it). Only from a solution nearby (a warm solve), as Newton:
@@ -520,9 +517,9 @@ class SizingProblem:
             # the tie-breaking T_act: README, Benchmarks). In a sliver too: 1,634 of the 105
             # reference fronts' 2,348 such solves, no point heavier; a sliver Ipopt solves
             # keeps its warm start
-            interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0, evaluated)
-            if interior is not None:
-                return interior
+            quick = self._fast_paths(start, x0, lbz, ubz, lbg, ubg, args["p"], t0, evaluated, sliver)
+            if quick is not None:
+                return quick
             warm = sliver
         # the elastic problem from a solution nearby (a node's check from its start, which decides
         # whether the node is infeasible): the compiled interior point on the elastic NLP first,
@@ -579,8 +576,14 @@ class SizingProblem:
             return None
         lbz, ubz, lbg, ubg, p = self._limits(weights, fixed, box, eps)
         t0, evaluated = time.perf_counter(), self._kkt().eval_time
-        return (self._newton_from(start, lbz, ubz, lbg, ubg, p)
-                or self._interior_from(np.clip(start.z[: self.n_vars], lbz, ubz), lbz, ubz, lbg, ubg, p, t0, evaluated))
+        return self._fast_paths(start, np.clip(start.z[: self.n_vars], lbz, ubz), lbz, ubz, lbg, ubg, p, t0, evaluated)
+
+    def _fast_paths(self, start: NLPSolution, x0, lbz, ubz, lbg, ubg, p, t0: float, evaluated: float,
+                    sliver: bool = False) -> NLPSolution | None:
+        """A warm regular solve's fast paths: Newton from `start` (not in a sliver), then the
+        compiled interior point from x0; the first that verifies, or None (then Ipopt)."""
+        return ((None if sliver else self._newton_from(start, lbz, ubz, lbg, ubg, p))
+                or self._interior_from(x0, lbz, ubz, lbg, ubg, p, t0, evaluated))
 
     def _newton_from(self, start: NLPSolution, lbz, ubz, lbg, ubg, p) -> NLPSolution | None:
         if not self.newton or start.elastic:

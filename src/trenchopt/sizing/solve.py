@@ -232,21 +232,20 @@ def _result(problem: SizingProblem, study: Study, objective, final: NLPSolution,
     multipliers = lam * problem.objective_scale[k0] / problem.row_scale
     dJ_dp = problem.parameter_gradient(primary, {primary_name: 1.0}) * problem.objective_scale[k0]
     p = problem.p0
-    nan = [math.nan] * len(p)
-    elasticity_of = dict(zip(problem.param_names, (dJ_dp * p / J0).tolist() if J0 != 0 else nan))
-    terms = problem.row_elasticity_terms(primary) * problem.objective_scale[k0]
-    index = {name: i for i, name in enumerate(problem.param_names)}
-    own = {r.row.name for r in study.rows}  # a study's own row with a constant limit: d ln J / d ln limit
-    own_elasticity = (multipliers * limits / J0).tolist() if J0 != 0 else nan
-    row_elasticity = []
-    for i, r in enumerate(problem.rows):
-        if J0 != 0 and r.name in own and r.limit_param is None:
-            row_elasticity.append((-1.0 if r.sense == "<=" else 1.0) * own_elasticity[i])
-        elif J0 != 0 and r.limit_param in index:
-            k = index[r.limit_param]
-            row_elasticity.append(float(terms[i, k] * p[k] / J0))
-        else:
-            row_elasticity.append(math.nan)
+    elasticity_of = dict.fromkeys(problem.param_names, math.nan)
+    row_elasticity = [math.nan] * len(problem.rows)
+    if J0 != 0:
+        elasticity_of = dict(zip(problem.param_names, (dJ_dp * p / J0).tolist()))
+        terms = problem.row_elasticity_terms(primary) * problem.objective_scale[k0]
+        index = {name: i for i, name in enumerate(problem.param_names)}
+        own = {r.row.name for r in study.rows}  # a study's own row with a constant limit: d ln J / d ln limit
+        own_elasticity = (multipliers * limits / J0).tolist()
+        for i, r in enumerate(problem.rows):
+            if r.name in own and r.limit_param is None:
+                row_elasticity[i] = (-1.0 if r.sense == "<=" else 1.0) * own_elasticity[i]
+            elif r.limit_param in index:
+                k = index[r.limit_param]
+                row_elasticity[i] = float(terms[i, k] * p[k] / J0)
     rows = constraint_table(problem.rows, values, limits, problem.row_scale, multipliers, row_elasticity,
                             scaled_multipliers=lam, outputs=outputs)
     objective_values = {k: outputs[k.lstrip("-")] * (-1 if k.startswith("-") else 1) for k in objective}
@@ -268,8 +267,9 @@ def constraint_table(rows: Sequence[Row], values, limits, scales, multipliers, e
     table = []
     scaled = scaled_multipliers if scaled_multipliers is not None else np.zeros(len(rows))
     # on Python floats (the same IEEE numbers as numpy's, at a fraction of the cost of its scalars)
-    columns = (np.asarray(a, dtype=float).tolist() for a in (values, limits, scales, multipliers))
-    for row, v, l, s, mult, e, lam in zip(rows, *columns, elasticities, np.asarray(scaled, dtype=float).tolist()):
+    values, limits, scales, multipliers, scaled = (np.asarray(a, dtype=float).tolist()
+                                                   for a in (values, limits, scales, multipliers, scaled))
+    for row, v, l, s, mult, e, lam in zip(rows, values, limits, scales, multipliers, elasticities, scaled):
         margin = (l - v) if row.sense == "<=" else (v - l)
         rel = relative_of(margin, l, row.quantity, outputs or {})
         e = 0.0 if math.isfinite(e) and abs(e) < 1e-9 else e
