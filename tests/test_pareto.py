@@ -372,3 +372,86 @@ def test_the_newton_path_front_is_the_ipopt_front(monkeypatch, objectives):
         # front is a set of objective values, each point within its epsilon
         assert all(a.objective_values[k] <= v + 1e-7 * abs(v) for k, v in eps.items())
         assert a.objective_values["mass"] == pytest.approx(b.objective_values["mass"], rel=1e-6)
+
+
+# ------------------------------------------------ a continuous front's roots carried, not solved
+
+def _fixed_front_study():
+    return reference().with_limits(vdot_required=0.01245).fix("m", 15).fix("n", 6)
+
+
+def test_a_root_bound_holds_for_the_same_objective_on_a_feasible_set_inside_its_own():
+    """integer.RootBound: a root's value bounds a later search of the same objective whose
+    epsilons are each at most the root's (a smaller feasible set), and no other."""
+    from trenchopt.sizing.integer import RootBound
+
+    mass = {"mass": 1.0}
+    bound = RootBound.of({"weights": mass, "eps": {"-vdot": -0.018}}, 0.4)
+    assert bound.holds({"weights": mass, "eps": {"-vdot": -0.018}})
+    assert bound.holds({"weights": mass, "eps": {"-vdot": -0.019}})  # tighter
+    assert bound.holds({"weights": mass, "eps": {"-vdot": -0.019, "T_act": 5e3}})  # one bound more
+    assert not bound.holds({"weights": mass, "eps": {"-vdot": -0.017}})  # looser: more points
+    assert not bound.holds({"weights": mass, "eps": None})
+    assert not bound.holds({"weights": {"-vdot": 1.0}, "eps": {"-vdot": -0.019}})  # another objective
+    assert not bound.holds({"weights": mass, "eps": {"-vdot": -0.019}, "elastic": True})
+    assert RootBound.of({"weights": mass}, 0.4).holds({"weights": mass, "eps": {"-vdot": -0.019}})
+
+
+def test_a_continuous_fronts_roots_carried_or_followed_leave_every_point_as_solving_them_does(monkeypatch):
+    """Along the 50-point front with m and n fixed, the roots carried from the point before
+    under a bound above the best (integer._bounded_above) and those taken from the start's root
+    in the same basin (integer._followed) are not solved: the front is the one where every
+    root is solved, point for point to the bit (mass, R, T_act), with fewer solves (232 against
+    411 when this was written)."""
+    from trenchopt.sizing import integer
+
+    study = _fixed_front_study()
+
+    def points(front):
+        return [(r.objective_values["mass"], r.design["R"], r.design["T_act"]) for r in front.results]
+
+    def solves(front):
+        return sum(r.solver["solves"] for r in front.results)
+
+    fast = compute_front(study, ("mass", "-vdot"), 50, progress=False, refine=0)
+    monkeypatch.setattr(integer, "_bounded_above", lambda *args: False)
+    monkeypatch.setattr(integer, "_followed", lambda *args: None)
+    every = compute_front(study, ("mass", "-vdot"), 50, progress=False, refine=0)
+    assert all(r.success for r in fast.results)
+    assert points(fast) == points(every)
+    assert solves(fast) < 0.75 * solves(every)
+
+
+def test_a_continuous_front_resumed_carries_the_same_roots_and_bounds(tmp_path):
+    """The roots a point carries, with their bounds (the checkpoint records them), are read back
+    as they were written: a front with m and n fixed, cut after k points and resumed, is the
+    uninterrupted front to the bit."""
+    study = _fixed_front_study()
+    path = tmp_path / "front.jsonl"
+    full = compute_front(study, ("mass", "-vdot"), 12, checkpoint=path, progress=False, refine=0)
+    lines = path.read_text().splitlines()
+    assert '"bound"' in lines[-2]
+    for k in (3, 6, 9):
+        path.write_text("\n".join(lines[: k + 1]) + "\n")
+        resumed = compute_front(study, ("mass", "-vdot"), 12, checkpoint=path, resume=True, progress=False,
+                                refine=0)
+        assert [r.to_dict()["design"] for r in resumed.results] == [r.to_dict()["design"] for r in full.results]
+
+
+def test_a_checkpoints_root_bound_is_read_back_exactly_and_a_broken_one_refused():
+    from trenchopt import pareto
+    from trenchopt.sizing.integer import RootBound, r_regions
+
+    study = _fixed_front_study()
+    problem = built(study, ("mass", "-vdot", "T_act"))
+    _, sol = solve_lexicographic(study, ("mass", "-vdot"), problem=problem, eps={"-vdot": -0.018}, polish=("T_act",))
+    assert sol.roots and all(isinstance(root.bound, RootBound) for root in sol.roots.values())
+    data = json.loads(json.dumps(pareto._solution_data(sol)))
+    back = pareto._solution_from(data)
+    assert {key: root.bound for key, root in back.roots.items()} == {key: root.bound for key, root in sol.roots.items()}
+    assert set(back.roots) >= set(r_regions(problem))
+    assert pareto._whole_solution(data)
+    for broken in ({"value": None}, {"eps": [["-vdot"]]}, {"elastic": "no"}, {"extra": 1}):
+        bad = json.loads(json.dumps(data))
+        bad["roots"][0]["bound"].update(broken)
+        assert not pareto._whole_solution(bad)

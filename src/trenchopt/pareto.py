@@ -27,7 +27,7 @@ REFINE_RESOLUTION = 0.05  # a wider gap between neighbouring front points (norma
 JUMP = 1e-3  # a gap narrower than this (of the bounded objective's span) that stays wide is a jump
 NON_DOMINANCE_RTOL = 1e-7  # objectives closer than this (relative) are equal: the solver's tolerance
 DEGENERATE_SPAN = 0.02  # an objective that changes less than this (relative) along the front: no knee
-from .sizing.integer import AnchorRoot
+from .sizing.integer import AnchorRoot, RootBound
 from .sizing.problem import NLPSolution, built
 from .sizing.result import SizingResult
 from .sizing.solve import restated, solve_lexicographic
@@ -611,8 +611,25 @@ def _solution_data(sol: NLPSolution | None) -> dict | None:
     data = {"z": sol.z.tolist(), "lam_g": sol.lam_g.tolist(), "lam_x": sol.lam_x.tolist(), "f": sol.f,
             "status": sol.status, "success": sol.success, "iterations": sol.iterations}
     if sol.roots:
-        data["roots"] = [{**_root_key_data(key), **_solution_data(root)} for key, root in sol.roots.items()]
+        data["roots"] = [{**_root_key_data(key), **_solution_data(root), **_bound_data(root.bound)}
+                         for key, root in sol.roots.items()]
     return data
+
+
+def _bound_data(bound: RootBound | None) -> dict:
+    """A root's RootBound in a checkpoint (none where it has none), so that a resumed sweep
+    skips the roots the uninterrupted one did."""
+    if bound is None:
+        return {}
+    return {"bound": {"weights": [list(w) for w in bound.weights], "elastic": bound.elastic,
+                      "eps": [list(e) for e in bound.eps], "value": bound.value}}
+
+
+def _bound_from(data: dict | None) -> RootBound | None:
+    if data is None:
+        return None
+    return RootBound(tuple(map(tuple, data["weights"])), data["elastic"], tuple(map(tuple, data["eps"])),
+                     float(data["value"]))
 
 
 def _root_key_data(key) -> dict:
@@ -636,10 +653,11 @@ def _solution_from(data: dict) -> NLPSolution:
     roots = {_root_key_from(r): _solution_from(r) for r in data.get("roots", ())} or None
     return NLPSolution(z=array(data["z"]), lam_g=array(data["lam_g"]), lam_x=array(data["lam_x"]),
                        f=math.nan if data["f"] is None else float(data["f"]), status=data["status"],
-                       success=data["success"], iterations=data["iterations"], wall_time=0.0, roots=roots)
+                       success=data["success"], iterations=data["iterations"], wall_time=0.0, roots=roots,
+                       bound=_bound_from(data.get("bound")))
 
 
-FORMAT = 9  # of a front's checkpoint: 2 records each point's roots from the other anchors too; 3 the
+FORMAT = 10  # of a front's checkpoint: 2 records each point's roots from the other anchors too; 3 the
 # skeleton's order (its points start from others than before: an earlier record would mix histories);
 # 4 a root from the neighbour on the other side (a chain's last point, and others: _run_chains); 5 every
 # interval's root held on an edge solved on from it (lighter points of a continuous front: the same);
@@ -648,7 +666,8 @@ FORMAT = 9  # of a front's checkpoint: 2 records each point's roots from the oth
 # 7 roots from the intervals' roots held on an edge (integer._beyond_edges), and Newton holding what only
 # rounding touches (kkt_kernels.newton_setup): other relaxations, so other roots carried; 8 the slivers
 # on the interior point too, and no root carried from the start (a record of 6 or 7 may hold one); 9 the
-# interior point's optimum at a degenerate vertex taken on its first-order conditions (other points)
+# interior point's optimum at a degenerate vertex taken on its first-order conditions (other points);
+# 10 a continuous search's roots with their bounds (integer.RootBound: roots a bound holds are skipped)
 _ENTRY_KEYS = {"index", "kind", "eps", "result", "nlp"}  # nlp: the point's NLP solution (warm starts)
 
 
@@ -662,7 +681,20 @@ def _whole_solution(nlp) -> bool:
             and _number(nlp.get("f")) and isinstance(nlp.get("status"), str) and isinstance(nlp.get("success"), bool)
             and isinstance(nlp.get("iterations"), int)
             and isinstance(roots, list) and all(isinstance(r, dict) and _root_key(r) and "roots" not in r
-                                                and _whole_solution(r) for r in roots))
+                                                and _whole_bound(r.get("bound", {})) and _whole_solution(r)
+                                                for r in roots))
+
+
+def _whole_bound(bound) -> bool:
+    """A recorded root's bound (or {}: none) has the fields of a RootBound, each of its kind."""
+    if bound == {}:
+        return True
+    pairs = ("weights", "eps")
+    return (isinstance(bound, dict) and set(bound) == {*pairs, "elastic", "value"}
+            and all(isinstance(bound[k], list) and all(isinstance(p, list) and len(p) == 2 and isinstance(p[0], str)
+                                                       and p[1] is not None and _number(p[1]) for p in bound[k])
+                    for k in pairs)
+            and isinstance(bound["elastic"], bool) and bound["value"] is not None and _number(bound["value"]))
 
 
 def _number(v) -> bool:

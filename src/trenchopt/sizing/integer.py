@@ -278,6 +278,37 @@ class AnchorRoot:
     k: int
 
 
+@dataclass(frozen=True)
+class RootBound:
+    """What a root of a continuous search bounds at a later point of a front: `value`, the
+    root's own value of the objective (`weights`, elastic or not) under the epsilons `eps`, a
+    minimum over its range of R (an interval's, or the whole range). Where a later search of
+    the same objective bounds every objective `eps` bounds, at most as high (a front's walk
+    tightens its epsilon from point to point), its feasible set lies inside this one's: at
+    every R the least value is no lower there, and the root solved there from this one lands
+    no lower than `value` (in the basin it starts in, whose values here are all at least
+    `value`). Not what a fall from the root, on the whole range of R, reaches there: a basin
+    can appear on the way (``_roots``)."""
+
+    weights: tuple  # (name, weight), sorted
+    elastic: bool
+    eps: tuple  # (name, epsilon), sorted
+    value: float
+
+    @staticmethod
+    def of(kw: Mapping, value: float) -> RootBound:
+        """The bound `value` of a search with solve_node's keywords `kw` (weights, eps, elastic)."""
+        return RootBound(tuple(sorted(kw["weights"].items())), bool(kw.get("elastic")),
+                         tuple(sorted((kw.get("eps") or {}).items())), float(value))
+
+    def holds(self, kw: Mapping) -> bool:
+        """This bound holds in the search with keywords `kw`: the same objective, and a feasible
+        set inside this one's."""
+        eps = kw.get("eps") or {}
+        return (self.weights == tuple(sorted(kw["weights"].items())) and self.elastic == bool(kw.get("elastic"))
+                and all(name in eps and eps[name] <= bound for name, bound in self.eps))
+
+
 def r_regions(problem: SizingProblem) -> tuple[tuple[float, float], ...]:
     """The R_REGIONS log-spaced intervals (lo, hi) of the drum radius's range (none if R is not free)."""
     var = problem.study.variables.get("R")
@@ -327,24 +358,11 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     result = IntegerOptimum(None, {})
     node = _Nodes(problem, result, weights=weights, eps=eps, elastic=elastic, sliver=sliver)
     root = {k: (problem.study.variables[k].lower, problem.study.variables[k].upper) for k in names}
-    solved, failure = _roots(problem, node, result,
-                             root_starts(problem, start, extra_starts, empty_regions, sliver, neighbour), root)
+    solved, failure, carried = _roots(
+        problem, node, result, root_starts(problem, start, extra_starts, empty_regions, sliver, neighbour), root,
+        bounded=not names)
     if not names:  # one continuous problem: the best of its basins
-        sol = None
-        regions, at = r_regions(problem), _roots_by_region(solved)
-        for alt, region in solved:
-            # on the whole range of R from its point, as each region's leaves below; not where
-            # the fall would go on past the next interval's root, as that root's own does
-            if region and not _falls_past(problem, at, regions, regions.index(region["R"])):
-                alt = _off_region_edge(node, problem, alt, region["R"])
-            if sol is None or alt.f < sol.f - _tie(sol.f):
-                sol = alt
-        sol = sol if sol is not None else failure
-        result.nodes = 1
-        result.solution = sol if sol.success else None
-        if not sol.success and sol.status != INFEASIBLE:
-            result.unresolved.append({})
-        return result
+        return _best_basin(problem, node, result, solved, failure, carried)
     counter = itertools.count()
     best = math.inf
     # each distinct basin the roots land in is searched as a tree of its own, children starting
@@ -421,6 +439,27 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
         for child in ((lo, math.floor(v)), (math.ceil(v), hi)):
             if child[0] <= child[1]:
                 heapq.heappush(heap, (sol.f, next(counter), {**box, k: child}, sol, None, region, checked))
+    return result
+
+
+def _best_basin(problem: SizingProblem, node, result: IntegerOptimum, solved, failure, carried) -> IntegerOptimum:
+    """A continuous search (no integer to choose): the best of its roots (``_roots``), each
+    interval's root held on an edge solved on over the whole range of R from its point, as a
+    tree's leaves are, but not where that fall goes on past the next interval's root, as that
+    root's own does (``_falls_past``, with the roots `carried` from the previous point where
+    their intervals were not solved)."""
+    sol = None
+    regions, at = r_regions(problem), {**_roots_by_region(solved), **carried}
+    for alt, region in solved:
+        if region and not _falls_past(problem, at, regions, regions.index(region["R"])):
+            alt = _off_region_edge(node, problem, alt, region["R"])
+        if sol is None or alt.f < sol.f - _tie(sol.f):
+            sol = alt
+    sol = sol if sol is not None else failure
+    result.nodes = 1
+    result.solution = sol if sol.success else None
+    if not sol.success and sol.status != INFEASIBLE:
+        result.unresolved.append({})
     return result
 
 
@@ -514,29 +553,97 @@ def _on_choice(problem: SizingProblem, sol: NLPSolution, choice: Mapping[str, in
     return all(sol.z[problem.index(k)] == problem.scaled(k, v) for k, v in choice.items())
 
 
-def _roots(problem: SizingProblem, node, result: IntegerOptimum, starts, box: dict):
+def _roots(problem: SizingProblem, node, result: IntegerOptimum, starts, box: dict, bounded: bool = False):
     """Every root of a search (``root_starts``: each on `box` and its interval of R), each kept
     under its key, then the last resort where none succeeded or an interval's root failed
     without proving it empty. Returns the roots that succeeded, in order, each with its
     interval ({} for the whole range), and the failure that says most (None if none failed):
-    a failure that proves nothing outweighs a finding of infeasibility."""
+    a failure that proves nothing outweighs a finding of infeasibility.
+
+    bounded (a continuous search): each root kept carries its RootBound, and a root carried
+    from a front's previous point whose bound holds here and is no lower than the best root
+    solved (``_bounded_above``) is not solved where nothing but its own value would come of
+    it: a root on the whole range (an anchor's), or an interval's root inside its interval or
+    held on an edge whose fall, on the whole range, goes on past the next interval
+    (``_falls_past``, on the roots solved here and those carried). It is kept as it was, its
+    bound holding at the next point too; the third value returned maps each interval so
+    carried to its root. An interval's root whose fall would be solved is solved, however high
+    its bound: its fall can land in a basin that was not there before, between the edge and
+    the optimum (R near 0.21 m on the 10-point front with m and n fixed, 0.4 % lighter than
+    the optimum's basin followed on from 0.17 m). Along the 50-point front with m and n fixed
+    the intervals above the optimum's, held on their lower edges, are so carried."""
     solved, failure, unproven = [], None, False
-    for k, (start, region, key) in enumerate(starts):
-        sol = node(start, thorough=k == 0 and not region, box={**box, **region} or None, root=True,
-                   limit=bool(region))
-        _record_root(result, key, sol)
+    best, deferred, first = math.inf, {}, None
+
+    def root(k, start, region, key):
+        nonlocal best, failure, unproven, first
+        sol = ((_followed(problem, first, start, region) if bounded else None)
+               or node(start, thorough=k == 0 and not region, box={**box, **region} or None, root=True,
+                       limit=bool(region)))
+        _record_root(result, key, sol, node.kw if bounded else None)
         if sol.success:
-            solved.append((sol, region))
-            continue
+            if k == 0 and key is False and not region:
+                first = (start, sol)
+            solved.append((k, sol, region))
+            best = min(best, sol.f)
+            return
         unproven |= bool(region) and sol.status != INFEASIBLE
         failure = failure if failure is not None and sol.status == INFEASIBLE else sol
+
+    for k, (start, region, key) in enumerate(starts):
+        if bounded and key is not False and _bounded_above(start, best, node.kw):
+            deferred[k] = (start, region, key)
+        else:
+            root(k, start, region, key)
+    carried = _carried(problem, result, solved, deferred, root)
+    solved = [(sol, region) for _, sol, region in sorted(solved, key=lambda entry: entry[0])]
     if r_regions(problem) and (not solved or unproven):  # an interval of R no tree covers
         sol = _last_resort(result, node, box)
         if sol.success:
             solved.append((sol, {}))
         elif failure is None or sol.status != INFEASIBLE:
             failure = sol
-    return solved, failure
+    return solved, failure, carried
+
+
+def _followed(problem: SizingProblem, first, start: NLPSolution | None, region: dict) -> NLPSolution | None:
+    """The solution of the search's first root (`first`: its start, a front's previous point,
+    and its solution, on the whole range of R) as the root from `start` on `region`, where
+    `start` lies in the same basin as that point (the same drum radius and mass, the same
+    integers) and the solution inside `region` (on none of its edges that are not the study's
+    own bounds): a minimum of the root's problem too (what the region adds is inactive there),
+    where the root's own solve follows the same basin from the same place. Else None."""
+    if first is None or start is None:
+        return None
+    origin, sol = first
+    if not _same_place(problem, start, origin, ("R", "mass")):
+        return None
+    if region and (not _in_region(problem, sol, region["R"]) or _edge_held(problem, sol, region["R"])):
+        return None
+    return sol
+
+
+def _carried(problem: SizingProblem, result: IntegerOptimum, solved: list, deferred: dict, root) -> dict:
+    """Of the roots `deferred` by ``_roots`` (k -> (start, region, key): carried from the
+    previous point, bounded above the best), those kept as they were (returned: interval ->
+    root), and the others solved (`root(k, start, region, key)`, into `solved`: (k, solution,
+    region)): an interval's root held on an edge whose fall would not go on past the next
+    interval, by the roots solved and those carried (each solved changes what the others see:
+    until none is left to solve)."""
+    regions = r_regions(problem)
+    while True:
+        at = {**{region["R"]: sol for _, sol, region in solved if region},
+              **{region["R"]: start for start, region, _ in deferred.values() if region}}
+        late = [k for k, (start, region, _) in deferred.items()
+                if region and _edge_held(problem, start, region["R"])
+                and not _falls_past(problem, at, regions, regions.index(region["R"]))]
+        if not late:
+            break
+        for k in late:
+            root(k, *deferred.pop(k))
+    for start, _, key in deferred.values():
+        result.roots[key] = start
+    return {region["R"]: start for start, region, _ in deferred.values() if region}
 
 
 def _last_resort(result: IntegerOptimum, node, box: dict) -> NLPSolution:
@@ -655,15 +762,23 @@ def _exceeds_earlier(problem, result, earlier, start, elastic, **box) -> tuple[b
     return check.status == INFEASIBLE, None
 
 
-def _record_root(result: IntegerOptimum, key, sol: NLPSolution) -> None:
+def _bounded_above(start: NLPSolution | None, best: float, kw: Mapping) -> bool:
+    """`start`, a root carried from a front's previous point, bounds this search (``RootBound.holds``:
+    keywords `kw`) at no less than `best` (within the tie): solved here, it lands no lower."""
+    bound = start.bound if start is not None else None
+    return bound is not None and bound.holds(kw) and bound.value >= best - _tie(best)
+
+
+def _record_root(result: IntegerOptimum, key, sol: NLPSolution, kw: Mapping | None = None) -> None:
     """Keep a root under its key (a region of R, None for the cold start on the whole range, an
     AnchorRoot; False: not kept): its solution, where the next stage of a lexicographic search
     starts it (and the next point of a front each region and anchor), or that its region is
-    empty (its relaxation infeasible: so is any later, tighter stage's)."""
+    empty (its relaxation infeasible: so is any later, tighter stage's). kw: the search's
+    keywords (solve_node's) where the root carries its RootBound (a continuous search's)."""
     if key is False:
         return
     if sol.success:
-        result.roots[key] = sol
+        result.roots[key] = sol if kw is None else replace(sol, bound=RootBound.of(kw, sol.f))
     elif sol.status == INFEASIBLE and isinstance(key, tuple):
         result.empty_regions.add(key)
 
@@ -676,7 +791,13 @@ def _same_basin(problem: SizingProblem, a: NLPSolution, b: NLPSolution) -> bool:
     (127 -> 93 nodes; the front unchanged, its T_act to 3e-11)."""
     if not abs(a.f - b.f) <= _tie(a.f):  # a value that is not a number matches none
         return False
-    columns = [problem.index(k) for k in ("R", *integer_names(problem)) if k in problem.var_names]
+    return _same_place(problem, a, b)
+
+
+def _same_place(problem: SizingProblem, a: NLPSolution, b: NLPSolution, names: Sequence[str] = ("R",)) -> bool:
+    """Two solutions have the same values of `names` and of the integers (relaxed), to
+    np.allclose's tolerance."""
+    columns = [problem.index(k) for k in (*names, *integer_names(problem)) if k in problem.var_names]
     x, y = a.z[columns], b.z[columns]
     return bool(np.all(np.abs(x - y) <= 1e-7 + 1e-5 * np.abs(y)))  # np.allclose's test, at a tenth of its cost
 

@@ -119,6 +119,9 @@ class NLPSolution:
     # held problem's. Newton follows the widening edge from it (ActiveSetNewton.follow); Ipopt,
     # warm-started, without that bound's multiplier (the bound is gone)
     held: tuple | None = field(default=None, repr=False)
+    # a root of a continuous search, carried along a front: what it bounds at the next point
+    # (integer.RootBound: its value, of which objective, under which epsilons)
+    bound: object | None = field(default=None, repr=False)
 
 
 class SizingProblem:
@@ -657,7 +660,7 @@ class SizingProblem:
         if f is None:
             return None
         return replace(start, f=f, status=STATIONARY_STATUS, success=True, iterations=0, held=None,
-                       wall_time=time.perf_counter() - t0, method="stationary",
+                       bound=None, wall_time=time.perf_counter() - t0, method="stationary",
                        callback_time=self._kkt().eval_time - evaluated)
 
     def _first_order(self, z, lam_g, lbz, ubz, lbg, ubg, p, second_order: bool = False) -> float | None:
