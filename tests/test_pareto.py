@@ -380,21 +380,27 @@ def _fixed_front_study():
     return reference().with_limits(vdot_required=0.01245).fix("m", 15).fix("n", 6)
 
 
-def test_a_root_bound_holds_for_the_same_objective_on_a_feasible_set_inside_its_own():
-    """integer.RootBound: a root's value bounds a later search of the same objective whose
-    epsilons are each at most the root's (a smaller feasible set), and no other."""
-    from trenchopt.sizing.integer import RootBound
+def test_a_root_bound_holds_for_the_same_search_on_a_feasible_set_inside_its_own():
+    """integer.RootBound: a root's value bounds a later search of the same problem, parameters
+    and objective whose epsilons are each at most the root's (a smaller feasible set), and no
+    other: not another objective's, nor the problem with other parameters (a reliability-based
+    sizing's shifted inputs, from one of its iterations to the next)."""
+    from trenchopt.sizing.integer import RootBound, _search_key
 
-    mass = {"mass": 1.0}
-    bound = RootBound.of({"weights": mass, "eps": {"-vdot": -0.018}}, 0.4)
-    assert bound.holds({"weights": mass, "eps": {"-vdot": -0.018}})
-    assert bound.holds({"weights": mass, "eps": {"-vdot": -0.019}})  # tighter
-    assert bound.holds({"weights": mass, "eps": {"-vdot": -0.019, "T_act": 5e3}})  # one bound more
-    assert not bound.holds({"weights": mass, "eps": {"-vdot": -0.017}})  # looser: more points
-    assert not bound.holds({"weights": mass, "eps": None})
-    assert not bound.holds({"weights": {"-vdot": 1.0}, "eps": {"-vdot": -0.019}})  # another objective
-    assert not bound.holds({"weights": mass, "eps": {"-vdot": -0.019}, "elastic": True})
-    assert RootBound.of({"weights": mass}, 0.4).holds({"weights": mass, "eps": {"-vdot": -0.019}})
+    problem = built(_fixed_front_study(), ("mass", "-vdot", "T_act"))
+    mass = _search_key(problem, {"mass": 1.0})
+    bound = RootBound(mass, (("-vdot", -0.018),), 0.4)
+    assert bound.holds(mass, {"-vdot": -0.018})
+    assert bound.holds(mass, {"-vdot": -0.019})  # tighter
+    assert bound.holds(mass, {"-vdot": -0.019, "T_act": 5e3})  # one bound more
+    assert not bound.holds(mass, {"-vdot": -0.017})  # looser: more points
+    assert not bound.holds(mass, None)
+    assert not bound.holds(_search_key(problem, {"-vdot": 1.0}), {"-vdot": -0.019})  # another objective
+    C_T = problem.p0[problem.param_names.index("C_T")]
+    shifted = problem.with_parameters({"C_T": 1.01 * C_T})
+    assert not bound.holds(_search_key(shifted, {"mass": 1.0}), {"-vdot": -0.019})  # other parameters
+    assert _search_key(problem.with_parameters({"C_T": C_T}), {"mass": 1.0}) == mass
+    assert RootBound(mass, (), 0.4).holds(mass, {"-vdot": -0.019})  # no epsilon: every feasible set inside
 
 
 def test_a_continuous_fronts_roots_carried_or_followed_leave_every_point_as_solving_them_does(monkeypatch):
@@ -436,6 +442,8 @@ def test_a_continuous_front_resumed_carries_the_same_roots_and_bounds(tmp_path):
         resumed = compute_front(study, ("mass", "-vdot"), 12, checkpoint=path, resume=True, progress=False,
                                 refine=0)
         assert [r.to_dict()["design"] for r in resumed.results] == [r.to_dict()["design"] for r in full.results]
+        # the same roots skipped as in one go: a point solved again takes the same solves
+        assert [r.solver["solves"] for r in resumed.results] == [r.solver["solves"] for r in full.results]
 
 
 def test_a_checkpoints_root_bound_is_read_back_exactly_and_a_broken_one_refused():
@@ -451,7 +459,13 @@ def test_a_checkpoints_root_bound_is_read_back_exactly_and_a_broken_one_refused(
     assert {key: root.bound for key, root in back.roots.items()} == {key: root.bound for key, root in sol.roots.items()}
     assert set(back.roots) >= set(r_regions(problem))
     assert pareto._whole_solution(data)
-    for broken in ({"value": None}, {"eps": [["-vdot"]]}, {"elastic": "no"}, {"extra": 1}):
+    for broken in ({"value": None}, {"eps": [["-vdot"]]}, {"search": 3}, {"extra": 1}):
         bad = json.loads(json.dumps(data))
         bad["roots"][0]["bound"].update(broken)
         assert not pareto._whole_solution(bad)
+    bad = json.loads(json.dumps(data))
+    bad["roots"][0]["bound"] = {}
+    assert not pareto._whole_solution(bad)
+    bad = json.loads(json.dumps(data))
+    bad["bound"] = data["roots"][0]["bound"]  # a point's own solution carries none
+    assert not pareto._whole_solution(bad)

@@ -621,15 +621,7 @@ def _bound_data(bound: RootBound | None) -> dict:
     skips the roots the uninterrupted one did."""
     if bound is None:
         return {}
-    return {"bound": {"weights": [list(w) for w in bound.weights], "elastic": bound.elastic,
-                      "eps": [list(e) for e in bound.eps], "value": bound.value}}
-
-
-def _bound_from(data: dict | None) -> RootBound | None:
-    if data is None:
-        return None
-    return RootBound(tuple(map(tuple, data["weights"])), data["elastic"], tuple(map(tuple, data["eps"])),
-                     float(data["value"]))
+    return {"bound": {"search": bound.search, "eps": [list(e) for e in bound.eps], "value": bound.value}}
 
 
 def _root_key_data(key) -> dict:
@@ -651,10 +643,12 @@ def _solution_from(data: dict) -> NLPSolution:
         return np.array([math.nan if v is None else v for v in values], dtype=float)
 
     roots = {_root_key_from(r): _solution_from(r) for r in data.get("roots", ())} or None
+    bound = data.get("bound")  # a root's (_whole_solution: a root's only)
     return NLPSolution(z=array(data["z"]), lam_g=array(data["lam_g"]), lam_x=array(data["lam_x"]),
                        f=math.nan if data["f"] is None else float(data["f"]), status=data["status"],
                        success=data["success"], iterations=data["iterations"], wall_time=0.0, roots=roots,
-                       bound=_bound_from(data.get("bound")))
+                       bound=None if bound is None else RootBound(bound["search"], tuple(map(tuple, bound["eps"])),
+                                                                  float(bound["value"])))
 
 
 FORMAT = 10  # of a front's checkpoint: 2 records each point's roots from the other anchors too; 3 the
@@ -671,30 +665,29 @@ FORMAT = 10  # of a front's checkpoint: 2 records each point's roots from the ot
 _ENTRY_KEYS = {"index", "kind", "eps", "result", "nlp"}  # nlp: the point's NLP solution (warm starts)
 
 
-def _whole_solution(nlp) -> bool:
-    """A recorded NLP solution (or none) has numbers (null for nan) where a sweep reads them."""
+def _whole_solution(nlp, root: bool = False) -> bool:
+    """A recorded NLP solution (or none) has numbers (null for nan) where a sweep reads them; a
+    bound only where it is a `root`, and then a whole one."""
     if nlp is None:
         return True
+    if isinstance(nlp, dict) and "bound" in nlp and not (root and _whole_bound(nlp["bound"])):
+        return False
     roots = nlp.get("roots", []) if isinstance(nlp, dict) else None
     return (isinstance(nlp, dict) and all(isinstance(nlp.get(k), list) and all(map(_number, nlp[k]))
                                           for k in ("z", "lam_g", "lam_x"))
             and _number(nlp.get("f")) and isinstance(nlp.get("status"), str) and isinstance(nlp.get("success"), bool)
             and isinstance(nlp.get("iterations"), int)
             and isinstance(roots, list) and all(isinstance(r, dict) and _root_key(r) and "roots" not in r
-                                                and _whole_bound(r.get("bound", {})) and _whole_solution(r)
-                                                for r in roots))
+                                                and _whole_solution(r, root=True) for r in roots))
 
 
 def _whole_bound(bound) -> bool:
-    """A recorded root's bound (or {}: none) has the fields of a RootBound, each of its kind."""
-    if bound == {}:
-        return True
-    pairs = ("weights", "eps")
-    return (isinstance(bound, dict) and set(bound) == {*pairs, "elastic", "value"}
-            and all(isinstance(bound[k], list) and all(isinstance(p, list) and len(p) == 2 and isinstance(p[0], str)
-                                                       and p[1] is not None and _number(p[1]) for p in bound[k])
-                    for k in pairs)
-            and isinstance(bound["elastic"], bool) and bound["value"] is not None and _number(bound["value"]))
+    """A recorded root's bound has the fields of a RootBound, each of its kind."""
+    return (isinstance(bound, dict) and set(bound) == {"search", "eps", "value"} and isinstance(bound["search"], str)
+            and isinstance(bound["eps"], list)
+            and all(isinstance(e, list) and len(e) == 2 and isinstance(e[0], str) and e[1] is not None
+                    and _number(e[1]) for e in bound["eps"])
+            and bound["value"] is not None and _number(bound["value"]))
 
 
 def _number(v) -> bool:

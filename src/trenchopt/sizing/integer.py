@@ -14,6 +14,7 @@ unresolved (an integer choice), and the result says how many there were.
 from __future__ import annotations
 
 import functools
+import hashlib
 import heapq
 import itertools
 import math
@@ -280,33 +281,34 @@ class AnchorRoot:
 
 @dataclass(frozen=True)
 class RootBound:
-    """What a root of a continuous search bounds at a later point of a front: `value`, the
-    root's own value of the objective (`weights`, elastic or not) under the epsilons `eps`, a
-    minimum over its range of R (an interval's, or the whole range). Where a later search of
-    the same objective bounds every objective `eps` bounds, at most as high (a front's walk
-    tightens its epsilon from point to point), its feasible set lies inside this one's: at
-    every R the least value is no lower there, and the root solved there from this one lands
-    no lower than `value` (in the basin it starts in, whose values here are all at least
-    `value`). Not what a fall from the root, on the whole range of R, reaches there: a basin
-    can appear on the way (``_roots``)."""
+    """What a root of a front's continuous search bounds at a later point of the front: `value`,
+    the root's own value of the search's objective under the epsilons `eps`, a minimum over its
+    range of R (an interval's, or the whole range), in the search `search` (its problem, with
+    its parameters, and its objective: ``_search_key``). Where a later search of the same key
+    bounds every objective `eps` bounds, at most as high (a front's walk tightens its epsilon
+    from point to point), its feasible set lies inside this one's: the least value over the
+    root's range is no lower there, nor at any point of it, and the root's basin, followed
+    there, lands no lower than `value`. A heuristic as the multi-start over R's intervals is:
+    the root's own solve could have left its basin for a lower one that another root does not
+    reach. Not what a fall from the root, on the whole range of R, reaches there: a basin can
+    appear on the way (``_roots``)."""
 
-    weights: tuple  # (name, weight), sorted
-    elastic: bool
+    search: str
     eps: tuple  # (name, epsilon), sorted
     value: float
 
-    @staticmethod
-    def of(kw: Mapping, value: float) -> RootBound:
-        """The bound `value` of a search with solve_node's keywords `kw` (weights, eps, elastic)."""
-        return RootBound(tuple(sorted(kw["weights"].items())), bool(kw.get("elastic")),
-                         tuple(sorted((kw.get("eps") or {}).items())), float(value))
+    def holds(self, search: str, eps: Mapping[str, float] | None) -> bool:
+        """This bound holds in the search `search` with epsilons `eps`: the same problem and
+        objective, and a feasible set inside this one's."""
+        eps = eps or {}
+        return self.search == search and all(name in eps and eps[name] <= bound for name, bound in self.eps)
 
-    def holds(self, kw: Mapping) -> bool:
-        """This bound holds in the search with keywords `kw`: the same objective, and a feasible
-        set inside this one's."""
-        eps = kw.get("eps") or {}
-        return (self.weights == tuple(sorted(kw["weights"].items())) and self.elastic == bool(kw.get("elastic"))
-                and all(name in eps and eps[name] <= bound for name, bound in self.eps))
+
+def _search_key(problem: SizingProblem, weights: Mapping[str, float]) -> str:
+    """What a RootBound holds in: the problem (its study's content, objectives and parameters, which
+    a reliability-based sizing shifts between its iterations) and the weights of its objective."""
+    text = repr((problem.study.hash, problem.objectives, sorted(weights.items())))
+    return hashlib.blake2b(text.encode() + problem.p0.tobytes(), digest_size=12).hexdigest()
 
 
 def r_regions(problem: SizingProblem) -> tuple[tuple[float, float], ...]:
@@ -358,9 +360,11 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     result = IntegerOptimum(None, {})
     node = _Nodes(problem, result, weights=weights, eps=eps, elastic=elastic, sliver=sliver)
     root = {k: (problem.study.variables[k].lower, problem.study.variables[k].upper) for k in names}
+    # a continuous search's first stage (a front's point): its roots bounded for the next point
+    search = _search_key(problem, weights) if not (names or sliver or elastic) else None
     solved, failure, carried = _roots(
         problem, node, result, root_starts(problem, start, extra_starts, empty_regions, sliver, neighbour), root,
-        bounded=not names)
+        search)
     if not names:  # one continuous problem: the best of its basins
         return _best_basin(problem, node, result, solved, failure, carried)
     counter = itertools.count()
@@ -553,17 +557,17 @@ def _on_choice(problem: SizingProblem, sol: NLPSolution, choice: Mapping[str, in
     return all(sol.z[problem.index(k)] == problem.scaled(k, v) for k, v in choice.items())
 
 
-def _roots(problem: SizingProblem, node, result: IntegerOptimum, starts, box: dict, bounded: bool = False):
+def _roots(problem: SizingProblem, node, result: IntegerOptimum, starts, box: dict, search: str | None = None):
     """Every root of a search (``root_starts``: each on `box` and its interval of R), each kept
     under its key, then the last resort where none succeeded or an interval's root failed
     without proving it empty. Returns the roots that succeeded, in order, each with its
     interval ({} for the whole range), and the failure that says most (None if none failed):
     a failure that proves nothing outweighs a finding of infeasibility.
 
-    bounded (a continuous search): each root kept carries its RootBound, and a root carried
-    from a front's previous point whose bound holds here and is no lower than the best root
-    solved (``_bounded_above``) is not solved where nothing but its own value would come of
-    it: a root on the whole range (an anchor's), or an interval's root inside its interval or
+    search (a continuous search's first stage, ``_search_key``): each root kept carries its
+    RootBound, and a root carried from a front's previous point whose bound holds here and is
+    no lower than the best root solved (``_bounded_above``) is not solved where nothing but its
+    own value would come of it: a root on the whole range (an anchor's), or an interval's root inside its interval or
     held on an edge whose fall, on the whole range, goes on past the next interval
     (``_falls_past``, on the roots solved here and those carried). It is kept as it was, its
     bound holding at the next point too; the third value returned maps each interval so
@@ -571,19 +575,26 @@ def _roots(problem: SizingProblem, node, result: IntegerOptimum, starts, box: di
     its bound: its fall can land in a basin that was not there before, between the edge and
     the optimum (R near 0.21 m on the 10-point front with m and n fixed, 0.4 % lighter than
     the optimum's basin followed on from 0.17 m). Along the 50-point front with m and n fixed
-    the intervals above the optimum's, held on their lower edges, are so carried."""
+    the intervals above the optimum's, held on their lower edges, are so carried. Where such a
+    root lay inside its interval when it was solved, whether its basin has since come onto an
+    edge (whose fall would then be solved) is not known: it is carried as long as its bound
+    holds (none of the 129 carried along the 10- and 50-point fixed fronts would be held now).
+    A root whose start lies in the basin of the search's start takes the start's root where
+    that lies inside its interval (``_followed``)."""
     solved, failure, unproven = [], None, False
-    best, deferred, first = math.inf, {}, None
+    bounded, best, deferred, first = search is not None, math.inf, {}, None
+    eps = node.kw.get("eps")
 
     def root(k, start, region, key):
         nonlocal best, failure, unproven, first
+        retried = result.retried
         sol = ((_followed(problem, first, start, region) if bounded else None)
                or node(start, thorough=k == 0 and not region, box={**box, **region} or None, root=True,
                        limit=bool(region)))
-        _record_root(result, key, sol, node.kw if bounded else None)
+        _record_root(result, key, sol, (search, eps) if bounded else None)
         if sol.success:
-            if k == 0 and key is False and not region:
-                first = (start, sol)
+            if k == 0 and key is False and not region and result.retried == retried:
+                first = (start, sol)  # from the search's start itself, not from a start tried after it failed
             solved.append((k, sol, region))
             best = min(best, sol.f)
             return
@@ -591,7 +602,7 @@ def _roots(problem: SizingProblem, node, result: IntegerOptimum, starts, box: di
         failure = failure if failure is not None and sol.status == INFEASIBLE else sol
 
     for k, (start, region, key) in enumerate(starts):
-        if bounded and key is not False and _bounded_above(start, best, node.kw):
+        if bounded and key is not False and _bounded_above(start, best, search, eps):
             deferred[k] = (start, region, key)
         else:
             root(k, start, region, key)
@@ -762,23 +773,27 @@ def _exceeds_earlier(problem, result, earlier, start, elastic, **box) -> tuple[b
     return check.status == INFEASIBLE, None
 
 
-def _bounded_above(start: NLPSolution | None, best: float, kw: Mapping) -> bool:
+def _bounded_above(start: NLPSolution | None, best: float, search: str, eps) -> bool:
     """`start`, a root carried from a front's previous point, bounds this search (``RootBound.holds``:
-    keywords `kw`) at no less than `best` (within the tie): solved here, it lands no lower."""
+    its key `search`, its epsilons `eps`) at no less than `best` (within the tie): solved here,
+    it lands no lower."""
     bound = start.bound if start is not None else None
-    return bound is not None and bound.holds(kw) and bound.value >= best - _tie(best)
+    return bound is not None and bound.holds(search, eps) and bound.value >= best - _tie(best)
 
 
-def _record_root(result: IntegerOptimum, key, sol: NLPSolution, kw: Mapping | None = None) -> None:
+def _record_root(result: IntegerOptimum, key, sol: NLPSolution, bounded: tuple | None = None) -> None:
     """Keep a root under its key (a region of R, None for the cold start on the whole range, an
     AnchorRoot; False: not kept): its solution, where the next stage of a lexicographic search
     starts it (and the next point of a front each region and anchor), or that its region is
-    empty (its relaxation infeasible: so is any later, tighter stage's). kw: the search's
-    keywords (solve_node's) where the root carries its RootBound (a continuous search's)."""
+    empty (its relaxation infeasible: so is any later, tighter stage's). bounded: (search key,
+    epsilons) of a search whose roots carry their RootBound."""
     if key is False:
         return
     if sol.success:
-        result.roots[key] = sol if kw is None else replace(sol, bound=RootBound.of(kw, sol.f))
+        if bounded is not None:
+            search, eps = bounded
+            sol = replace(sol, bound=RootBound(search, tuple(sorted((eps or {}).items())), float(sol.f)))
+        result.roots[key] = sol
     elif sol.status == INFEASIBLE and isinstance(key, tuple):
         result.empty_regions.add(key)
 
