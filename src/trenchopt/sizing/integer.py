@@ -351,8 +351,8 @@ def branch_and_bound(problem: SizingProblem, weights: Mapping[str, float], eps=N
     optimum above the bound): not searched. sliver: the search is such a later stage, held
     by an epsilon a hair above the earlier optimum; a warm solve goes to the interior point,
     then to Ipopt with its warm start, not to Newton (see SizingProblem.solve). earlier:
-    (name, eps, limit) of that earlier stage: its objective, the bounds it was minimised under and the bound it now has (scaled as
-    its objective): a child whose least value of it exceeds the limit (or which is infeasible
+    (name, eps, limit) of that earlier stage: its objective, the bounds it was minimised under
+    and the bound it now has (scaled as its objective): a child whose least value of it exceeds the limit (or which is infeasible
     under the earlier bounds) is pruned before the regular solve, which would have to prove
     the child infeasible.
     """
@@ -567,8 +567,9 @@ def _roots(problem: SizingProblem, node, result: IntegerOptimum, starts, box: di
     search (a continuous search's first stage, ``_search_key``): each root kept carries its
     RootBound, and a root carried from a front's previous point whose bound holds here and is
     no lower than the best root solved (``_bounded_above``) is not solved where nothing but its
-    own value would come of it: a root on the whole range (an anchor's), or an interval's root inside its interval or
-    held on an edge whose fall, on the whole range, goes on past the next interval
+    own value would come of it: a root on the whole range (an anchor's), or an interval's root
+    inside its interval or held on an edge whose fall, on the whole range, goes on past the next
+    interval
     (``_falls_past``, on the roots solved here and those carried). It is kept as it was, its
     bound holding at the next point too; the third value returned maps each interval so
     carried to its root. An interval's root whose fall would be solved is solved, however high
@@ -643,8 +644,8 @@ def _carried(problem: SizingProblem, result: IntegerOptimum, solved: list, defer
     until none is left to solve)."""
     regions = r_regions(problem)
     while True:
-        at = {**{region["R"]: sol for _, sol, region in solved if region},
-              **{region["R"]: start for start, region, _ in deferred.values() if region}}
+        at = {**_roots_by_region((sol, region) for _, sol, region in solved),
+              **_roots_by_region((start, region) for start, region, _ in deferred.values())}
         late = [k for k, (start, region, _) in deferred.items()
                 if region and _edge_held(problem, start, region["R"])
                 and not _falls_past(problem, at, regions, regions.index(region["R"]))]
@@ -654,7 +655,7 @@ def _carried(problem: SizingProblem, result: IntegerOptimum, solved: list, defer
             root(k, *deferred.pop(k))
     for start, _, key in deferred.values():
         result.roots[key] = start
-    return {region["R"]: start for start, region, _ in deferred.values() if region}
+    return _roots_by_region((start, region) for start, region, _ in deferred.values())
 
 
 def _last_resort(result: IntegerOptimum, node, box: dict) -> NLPSolution:
@@ -692,8 +693,7 @@ def _beyond_edges(problem: SizingProblem, node, solved, box: dict) -> list[tuple
     for k, region in enumerate(regions):
         sol = at.get(region)
         side = _edge_held(problem, sol, region) if sol is not None else 0
-        if not side or not 0 <= k + side < len(regions) or regions[k + side] not in at \
-                or _falls_past(problem, at, regions, k):
+        if not side or _next_root(at, regions, k, side) is None or _falls_past(problem, at, regions, k):
             continue
         fall = node(_held(problem, sol, region), box=box or None, root=True)
         if fall.success:
@@ -716,8 +716,15 @@ def _falls_past(problem: SizingProblem, at: Mapping[tuple, NLPSolution], regions
     the bit, and 130 fronts of m and n fixed in 45 members of the random family to 4e-13 in
     mass (README, "Benchmarks"); it saves 78 of the 50-point fixed front's 130 falls."""
     side = _edge_held(problem, at[regions[k]], regions[k]) if regions[k] in at else 0
-    after = at.get(regions[k + side]) if side and 0 <= k + side < len(regions) else None
+    after = _next_root(at, regions, k, side) if side else None
     return after is not None and _edge_held(problem, after, regions[k + side]) == side
+
+
+def _next_root(at: Mapping[tuple, NLPSolution], regions: Sequence[tuple], k: int, side: int) -> NLPSolution | None:
+    """The root (`at`: by interval) of the interval next to interval `k` on `side` (-1, 1), where
+    there is such an interval and it has a root (the last interval's upper edge can round an ulp
+    below the study's bound of R: a root on that bound reads as held on it, with no interval past)."""
+    return at.get(regions[k + side]) if 0 <= k + side < len(regions) else None
 
 
 def _held(problem: SizingProblem, sol: NLPSolution, region: tuple) -> NLPSolution:
