@@ -37,11 +37,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-# numba caches a kernel by its own file: a change to these functions of kkt_kernels alone leaves
-# this module's cached kernels on the old ones (remove its __pycache__)
-from .kkt_kernels import EVALUATION_FAILED, FOUND, NOT_FOUND, evaluate, mat_t_vec, mat_vec
+# numba caches a kernel by its own file: a change to dense.py or to kkt_kernels' evaluate alone
+# leaves this module's cached kernels on the old ones (remove its __pycache__)
+from .dense import cholesky, cholesky_solve, congruence, dot, lstsq, mat_t_vec, mat_vec, svd
+from .kkt_kernels import EVALUATION_FAILED, FOUND, NOT_FOUND, evaluate
 
 TOL = 1e-10  # the scaled optimality error at which the point goes to Newton (kkt.py) to be made exact
+CLOSE_TOL = 1e-6  # where the iterations stall (the line search fails) with a point this close, only
+# Newton's verified point from it is taken (kkt.py), never the interior point's own
+CLOSE = 2  # solve's result then
 MU_INIT = 0.1  # Ipopt's defaults, as its fallback solves from a point alone use them
 BOUND_PUSH = 1e-2  # bound_push and bound_frac: how far inside its bounds the start is put
 KAPPA_EPS, KAPPA_MU, THETA_MU = 10.0, 0.2, 1.5  # the barrier's decrease (Ipopt's)
@@ -61,9 +65,11 @@ def solve(call, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, max_
     """The interior point's approximate optimum from the primal point z0: (FOUND, f,
     iterations) with the point and its multipliers (CasADi's signs: lam_g > 0 where a row is
     at its upper limit, lam_x > 0 at an upper bound) written into z_out, lam_g_out and
-    lam_x_out; or (NOT_FOUND, 0.0, iterations) where it does not converge in `max_iter`
-    iterations (or a step fails); or (EVALUATION_FAILED, ...) where an evaluation failed
-    (kkt_kernels.evaluate). Only numbers come back (kkt_kernels.solve says why)."""
+    lam_x_out; where it does not converge in `max_iter` iterations (or a step fails),
+    (CLOSE, f, iterations) with the best point it reached in those arrays, if that is within
+    CLOSE_TOL, else (NOT_FOUND, 0.0, iterations); or (EVALUATION_FAILED, ...) where an
+    evaluation failed (kkt_kernels.evaluate). Only numbers come back (kkt_kernels.solve says
+    why)."""
     n, m = len(z0), len(lbg)
     free = lbx < ubx
     has_lx, has_ux = free & np.isfinite(lbx), free & np.isfinite(ubx)
@@ -86,22 +92,26 @@ def solve(call, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, max_
     mu, delta_last = MU_INIT, 0.0
     filter_theta, filter_phi = np.zeros(max_iter + 1), np.zeros(max_iter + 1)
     kept, filter_mu, theta_max, theta_min = 0, -1.0, np.inf, 0.0
+    best, best_f = np.inf, 0.0  # the least optimality error so far, its point in the outputs
     for iteration in range(max_iter + 1):
         if not (np.isfinite(f[0]) and np.all(np.isfinite(g)) and np.all(np.isfinite(J))
                 and np.all(np.isfinite(grad)) and np.all(np.isfinite(H))):
-            return NOT_FOUND, 0.0, iteration
+            return _stalled(best, best_f, iteration)
         xl, xu, sl, su = x - lbx, ubx - x, s - lbg, ubg - s
         c = _residual(g, s, lbg, equal, slack)
         Jy = mat_t_vec(J, y)
         dual_x = grad + Jy - zl + zu
         dual_s = np.where(slack, -y - vl + vu, 0.0)
         scales = _scales(y, zl, zu, vl, vu, equal | slack, has_lx, has_ux, has_ls, has_us)
-        if _error(0.0, scales, dual_x, dual_s, c, xl, xu, sl, su, zl, zu, vl, vu, free, has_lx, has_ux,
-                  has_ls, has_us) <= TOL:
+        error = _error(0.0, scales, dual_x, dual_s, c, xl, xu, sl, su, zl, zu, vl, vu, free, has_lx, has_ux,
+                       has_ls, has_us)
+        if error < best:
+            best, best_f = error, f[0]
             z_out[:] = x
             lam_g_out[:] = np.where(equal | slack, y, 0.0)
             stationarity = grad + mat_t_vec(J, lam_g_out)
             lam_x_out[:] = np.where(free, zu - zl, -stationarity)
+        if error <= TOL:
             return FOUND, f[0], iteration
         if iteration == max_iter:
             break
@@ -116,7 +126,7 @@ def solve(call, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, max_
         ok, dx, dy, ds, delta_used, delta_last = _step(H, J, sigma_x, sigma_s, r_x, r_s, c, fv, rows_e, rows_i,
                                                        delta_last, False)
         if not ok:
-            return NOT_FOUND, 0.0, iteration
+            return _stalled(best, best_f, iteration)
         dzl = np.where(has_lx, mu / xl - zl - zl / xl * dx, 0.0)
         dzu = np.where(has_ux, mu / xu - zu + zu / xu * dx, 0.0)
         dvl = np.where(has_ls, mu / sl - vl - vl / sl * ds, 0.0)
@@ -128,7 +138,7 @@ def solve(call, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, max_
         # Ipopt's filter line search, with its second-order corrections
         theta = np.sum(np.abs(c))
         phi = _barrier(f[0], mu, xl, xu, sl, su, has_lx, has_ux, has_ls, has_us)
-        slope = np.dot(r_x - Jy, dx) + np.dot(r_s + np.where(slack, y, 0.0), ds)
+        slope = dot(r_x - Jy, dx) + dot(r_s + np.where(slack, y, 0.0), ds)
         if iteration == 0:
             theta_max, theta_min = 1e4 * max(1.0, theta), 1e-4 * max(1.0, theta)
         if mu != filter_mu:
@@ -161,7 +171,7 @@ def solve(call, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, max_
             alpha *= 0.5
             trial_alpha = alpha
             if alpha < alpha_min:
-                return NOT_FOUND, 0.0, iteration  # Ipopt would restore feasibility: Ipopt's business
+                return _stalled(best, best_f, iteration)  # Ipopt would restore feasibility
         if augment and kept < len(filter_theta):
             filter_theta[kept], filter_phi[kept] = (1.0 - GAMMA_THETA) * theta, phi - GAMMA_PHI * theta
             kept += 1
@@ -171,7 +181,16 @@ def solve(call, inputs, valid, f, g, J, grad, H, z0, lbx, ubx, lbg, ubg, p, max_
         _safeguard(zu, ubx - x, has_ux, mu)
         _safeguard(vl, s - lbg, has_ls, mu)
         _safeguard(vu, ubg - s, has_us, mu)
-    return NOT_FOUND, 0.0, max_iter
+    return _stalled(best, best_f, max_iter)
+
+
+@njit(cache=True, error_model="numpy")
+def _stalled(best, best_f, iterations):
+    """Where the iterations stop short of TOL: (CLOSE, its value, iterations) where the best
+    point so far (in the outputs) is within CLOSE_TOL, else (NOT_FOUND, 0.0, iterations)."""
+    if best <= CLOSE_TOL:
+        return CLOSE, best_f, iterations
+    return NOT_FOUND, 0.0, iterations
 
 
 @njit(cache=True, error_model="numpy")
@@ -284,38 +303,39 @@ def _step(H, J, sigma_x, sigma_s, r_x, r_s, c, fv, rows_e, rows_i, delta_last, f
                 A[e, a] = J[rows_e[e], fv[a]]
         if not np.all(np.isfinite(A)):
             return False, dx, dy, ds, 0.0, delta_last
-        u, sv, vt = np.linalg.svd(A, full_matrices=True)
-        if me > nf or sv[me - 1] <= 1e-12 * max(1.0, sv[0]):
+        if me > nf:
+            return False, dx, dy, ds, 0.0, delta_last  # more equalities than variables: Ipopt's business
+        U, sv, V = svd(A)
+        if not sv[me - 1] > 1e-12 * max(1.0, sv[0]):
             return False, dx, dy, ds, 0.0, delta_last  # dependent equalities: Ipopt's business
-        target = np.zeros(me)
-        for e in range(me):
-            target[e] = -c[rows_e[e]]
-        particular = np.ascontiguousarray(vt[:me].T) @ ((np.ascontiguousarray(u.T) @ target) / sv[:me])
-        Z = np.ascontiguousarray(vt[me:].T)
+        for e in range(me):  # the least-norm solution of A particular = -c_e
+            coefficient = -dot(U[:, e], c[rows_e]) / sv[e]
+            for a in range(nf):
+                particular[a] += coefficient * V[a, e]
+        Z = np.ascontiguousarray(V[:, me:])
     else:
         Z = np.eye(nf)
-    reduced = Z.T @ M @ Z
+    reduced = congruence(Z, M)
     reduced_rhs = mat_t_vec(Z, rhs - mat_vec(M, particular))
     if not (np.all(np.isfinite(reduced)) and np.all(np.isfinite(reduced_rhs))):
         return False, dx, dy, ds, 0.0, delta_last  # (overflow: every linear-algebra call below needs finite input)
     delta = delta_last if fixed else 0.0
     while True:
-        shifted = 0.5 * (reduced + reduced.T) + delta * np.eye(reduced.shape[0])
-        try:
-            L = np.linalg.cholesky(shifted)
+        definite, L = cholesky(0.5 * (reduced + reduced.T) + delta * np.eye(reduced.shape[0]))
+        if definite:
             break
-        except Exception:  # not positive definite: a larger shift (Ipopt's inertia correction)
-            if fixed:
-                return False, dx, dy, ds, delta, delta_last
-            if delta == 0.0:
-                delta = DELTA_FIRST if delta_last == 0.0 else max(DELTA_MIN, delta_last / 3.0)
-            else:
-                delta *= 100.0 if delta_last == 0.0 else 8.0
-            if delta > DELTA_MAX:
-                return False, dx, dy, ds, delta, delta_last
+        # not positive definite: a larger shift (Ipopt's inertia correction)
+        if fixed:
+            return False, dx, dy, ds, delta, delta_last
+        if delta == 0.0:
+            delta = DELTA_FIRST if delta_last == 0.0 else max(DELTA_MIN, delta_last / 3.0)
+        else:
+            delta *= 100.0 if delta_last == 0.0 else 8.0
+        if delta > DELTA_MAX:
+            return False, dx, dy, ds, delta, delta_last
     if delta > 0.0 and not fixed:
         delta_last = delta
-    w = np.linalg.solve(L.T, np.linalg.solve(L, reduced_rhs)) if reduced.shape[0] else np.zeros(0)
+    w = cholesky_solve(L, reduced_rhs)
     step = particular + mat_vec(Z, w)
     if not np.all(np.isfinite(step)):
         return False, dx, dy, ds, delta, delta_last
@@ -325,13 +345,15 @@ def _step(H, J, sigma_x, sigma_s, r_x, r_s, c, fv, rows_e, rows_i, delta_last, f
         residual = rhs - mat_vec(M, step)
         if not np.all(np.isfinite(residual)):
             return False, dx, dy, ds, delta, delta_last
-        multipliers = np.linalg.lstsq(A.T, residual, rcond=1e-12)[0]
+        solved, multipliers = lstsq(np.ascontiguousarray(A.T), residual, 1e-12)
+        if not solved:
+            return False, dx, dy, ds, delta, delta_last
         for e in range(me):
             dy[rows_e[e]] = multipliers[e]
     for a in range(nf):
         dx[fv[a]] = step[a]
     for i in rows_i:
-        ds[i] = np.dot(J[i], dx) + c[i]
+        ds[i] = dot(J[i], dx) + c[i]
         dy[i] = sigma_s[i] * ds[i] + r_s[i]
     ok = np.all(np.isfinite(dx)) and np.all(np.isfinite(dy)) and np.all(np.isfinite(ds))
     return ok, dx, dy, ds, delta, delta_last

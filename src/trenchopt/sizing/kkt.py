@@ -196,9 +196,11 @@ class ActiveSetNewton:
             self._model_call, self._in, self._valid, f, g, J, grad, H, *_arrays(z0), *arrays, INTERIOR_ITERATIONS,
             z, lam_g, lam_x)
         _raise_kept(found == kernels.EVALUATION_FAILED, self._valid)
-        if found != kernels.FOUND:
+        if found not in (kernels.FOUND, interior_kernels.CLOSE):
             return None
         exact = self._solve(z, lam_g, lam_x, *arrays, t0)
+        if exact is None and found == interior_kernels.CLOSE:
+            return None  # stalled short of its tolerance: only Newton's verified point is taken
         if exact is None:
             return NewtonResult(z, lam_g, lam_x, self.evaluate(z, arrays[-1], lam_g)[0], iterations,
                                 time.perf_counter() - t0, on_active_set=False)

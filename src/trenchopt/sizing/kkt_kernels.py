@@ -33,10 +33,15 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+# numba caches a kernel by its own file: a change to dense.py alone leaves these kernels on the old
+# functions (remove this package's __pycache__)
+from .dense import cholesky, congruence, lstsq, lu_solve, mat_t_vec, mat_vec, svd
+
 TOL = 1e-10  # stationarity and active rows (scaled), as Ipopt's tol
 ACTIVE = 1e-6  # |multiplier| above this (relative to the largest): the row of a start is active
 SIGN_TOL = 1e-9  # a multiplier this far on the wrong side is still zero
 MAX_NEWTON = 8
+SINGULAR = 1e-14  # an LU pivot this small against the largest entry: the Newton system is singular
 ROUNDOFF = 1e-12  # a derivative this small against the largest of its kind is rounding (newton_setup)
 NONE, ROW, BOUND, INVALID = -1, 0, 1, -2
 CONVERGED, STEPPED, FAILED, ERROR = 1, 0, -1, -2  # of Newton's steps; ERROR: an evaluation failed
@@ -403,44 +408,18 @@ def newton_step(z, lam, g, J, grad, H, act, target, step_vars, free, its, previo
 def linear_step(K, rhs):
     """(True, step) with K step = rhs; least squares where K is singular: the minimum-norm step
     along a direction the optimum does not fix (the point must still verify). False outside
-    the model's domain."""
+    the model's domain. Singular is to SINGULAR, not only a pivot of exactly zero: there the
+    LU solution is finite, passes the residual's check (LU is backward stable) and is rounding
+    blown up along the flat direction, a step of 0.1 from a residual of 1e-10 measured, after
+    which Newton converged or stalled by chance."""
     if not (np.all(np.isfinite(K)) and np.all(np.isfinite(rhs))):
         return False, rhs  # outside the model's domain: Ipopt's business
     scale = max(1.0, np.max(np.abs(rhs))) if len(rhs) else 1.0
-    try:
-        step = np.linalg.solve(K, rhs)
-        if np.all(np.isfinite(step)) and (len(rhs) == 0 or np.max(np.abs(mat_vec(K, step) - rhs)) <= 1e-9 * scale):
-            return True, step
-    except Exception:  # singular (LAPACK's LU): least squares below
-        pass
-    try:
-        step = np.linalg.lstsq(K, rhs, rcond=1e-12)[0]
-    except Exception:
-        return False, rhs
-    return np.all(np.isfinite(step)), step
-
-
-@njit(cache=True)
-def mat_vec(A, x):
-    """A @ x by a loop: numba's matrix product calls BLAS, whose call (an array made, its
-    arguments checked) costs more than a product of these sizes (tens of rows)."""
-    out = np.zeros(A.shape[0])
-    for i in range(A.shape[0]):
-        total = 0.0
-        for j in range(A.shape[1]):
-            total += A[i, j] * x[j]
-        out[i] = total
-    return out
-
-
-@njit(cache=True)
-def mat_t_vec(A, x):
-    """A.T @ x by a loop (mat_vec)."""
-    out = np.zeros(A.shape[1])
-    for i in range(A.shape[0]):
-        for j in range(A.shape[1]):
-            out[j] += A[i, j] * x[i]
-    return out
+    solved, step = lu_solve(K, rhs, SINGULAR)
+    if solved and np.all(np.isfinite(step)) and (len(rhs) == 0 or np.max(np.abs(mat_vec(K, step) - rhs)) <= 1e-9 * scale):
+        return True, step
+    solved, step = lstsq(K, rhs, 1e-12)  # singular: least squares
+    return solved and np.all(np.isfinite(step)), step
 
 
 @njit(cache=True)
@@ -517,11 +496,8 @@ def blocking(J, lam, lam_x, rows, bounds, lbg, ubg, lbx, ubx, kind, index, side)
         entering[:] = side * J[index]
     else:
         entering[index] = side
-    try:
-        alpha = np.linalg.lstsq(N, entering, rcond=1e-12)[0]
-    except Exception:
-        return -1, NONE, 0
-    if not np.all(np.isfinite(alpha)):
+    solved, alpha = lstsq(N, entering, 1e-12)
+    if not (solved and np.all(np.isfinite(alpha))):
         return -1, NONE, 0
     if np.sqrt(np.sum((mat_vec(N, alpha) - entering) ** 2)) > 1e-9 * max(1.0, np.sqrt(np.sum(entering ** 2))):
         return 0, NONE, 0  # independent: it can simply join
@@ -556,26 +532,24 @@ def is_minimum(H, J, rows, bounds) -> bool:
                 JA[c, q] = J[act[c], free[q]]
         if not np.all(np.isfinite(JA)):
             return False
-        _, s, vt = np.linalg.svd(JA, full_matrices=True)
+        _, s, V = svd(JA)
+        if not np.all(np.isfinite(s)):
+            return False
         rank = 0
         for v in s:
             if v > 1e-10 * max(1.0, s[0]):
                 rank += 1
-        Z = np.ascontiguousarray(vt[rank:].T)
+        Z = np.ascontiguousarray(V[:, rank:])
     else:
         Z = np.eye(nf)
     if Z.shape[1] == 0:
         return True
     if not np.all(np.isfinite(Hf)):
         return False
-    reduced = Z.T @ Hf @ Z
+    reduced = congruence(Z, Hf)
     # the smallest eigenvalue above -c: reduced + c I is positive definite (Cholesky)
     c = 1e-8 * max(1.0, np.max(np.abs(Hf)))
-    try:
-        np.linalg.cholesky(0.5 * (reduced + reduced.T) + c * np.eye(reduced.shape[0]))
-    except Exception:
-        return False
-    return True
+    return cholesky(0.5 * (reduced + reduced.T) + c * np.eye(reduced.shape[0]))[0]
 
 
 def load() -> None:
