@@ -67,15 +67,48 @@ def test_the_interior_point_gives_up_on_an_infeasible_problem():
     assert newton.interior(np.array([0.5, 0.5]), *bounds, np.zeros(1)) is None
 
 
+def test_a_stalled_interior_point_close_to_the_optimum_is_taken_only_as_newton_verifies_it(monkeypatch):
+    """Stopped short of its tolerance (its iterations cut) within CLOSE_TOL of the optimum, the
+    kernel says CLOSE with its best point, which Newton puts on the analytic optimum to 1e-10;
+    where Newton cannot verify it, no answer (Ipopt's business), though a converged interior
+    point's own optimum is then still returned for its caller to check; cut earlier, farther
+    than CLOSE_TOL, no answer at all."""
+    from trenchopt.sizing import interior_kernels, kkt
+
+    newton = _newton(lambda x: (x[0] - 2) ** 2 + (x[1] - 1) ** 2, lambda x: x[0] + x[1])
+    bounds = [np.array(v, float) for v in ([-5, -5], [5, 5], [-INF], [1.0])]
+    z0 = np.zeros(2)
+    statuses = []
+    for cut in range(1, 12):
+        monkeypatch.setattr(kkt, "INTERIOR_ITERATIONS", cut)
+        statuses.append(_kernel(newton, z0, *bounds)[0])
+    close = statuses.index(interior_kernels.CLOSE) + 1  # the first cut that ends CLOSE
+    assert statuses[:close - 1] == [interior_kernels.NOT_FOUND] * (close - 1)
+    assert interior_kernels.FOUND in statuses[close:]
+    monkeypatch.setattr(kkt, "INTERIOR_ITERATIONS", close)
+    _, z, _, _, _ = _kernel(newton, z0, *bounds)
+    assert 1e-12 < np.abs(z - [1.0, 0.0]).max() <= 1e-5
+    found = newton.interior(z0, *bounds, np.zeros(1))
+    assert found is not None and found.on_active_set
+    assert np.allclose(found.z, [1.0, 0.0], rtol=0, atol=1e-10) and np.allclose(found.lam_g, [2.0], atol=1e-9)
+    monkeypatch.setattr(kkt, "INTERIOR_ITERATIONS", close - 1)
+    assert newton.interior(z0, *bounds, np.zeros(1)) is None
+    monkeypatch.setattr(newton, "_solve", lambda *args: None)  # Newton verifies nothing
+    monkeypatch.setattr(kkt, "INTERIOR_ITERATIONS", close)
+    assert newton.interior(z0, *bounds, np.zeros(1)) is None
+    monkeypatch.setattr(kkt, "INTERIOR_ITERATIONS", 60)
+    found = newton.interior(z0, *bounds, np.zeros(1))
+    assert found is not None and not found.on_active_set
+
+
 def _kernel(newton: ActiveSetNewton, z0, lbx, ubx, lbg, ubg):
     """interior_kernels.solve alone (no Newton after it) on `newton`'s NLP, p = 0: (status, z,
     lam_g, lam_x, iterations)."""
-    from trenchopt.sizing import interior_kernels
-    from trenchopt.sizing.kkt import INTERIOR_ITERATIONS
+    from trenchopt.sizing import interior_kernels, kkt
 
     z, lam_g, lam_x = np.empty(newton.n), np.empty(newton.m), np.empty(newton.n)
     status, _, iterations = interior_kernels.solve(newton._model_call, newton._in, newton._valid, *newton._out, z0,
-                                                   lbx, ubx, lbg, ubg, np.zeros(1), INTERIOR_ITERATIONS, z, lam_g,
+                                                   lbx, ubx, lbg, ubg, np.zeros(1), kkt.INTERIOR_ITERATIONS, z, lam_g,
                                                    lam_x)
     return status, z, lam_g, lam_x, iterations
 

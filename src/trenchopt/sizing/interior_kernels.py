@@ -24,7 +24,12 @@ point exactly on that active set by Newton and verifies it (stationarity, every 
 multipliers' signs, the second-order condition), as it does Ipopt's own solutions. Where Newton
 does not verify it (a degenerate vertex: problem.py's _interior_from), a regular solve's optimum
 is taken only where its rows, bounds, first-order and second-order conditions are checked at it;
-where the interior point does not converge, or neither verifies, Ipopt solves as before. It never
+where the interior point does not converge, or neither verifies, Ipopt solves as before. Its end
+game at TOL is bound by rounding (the barrier's curvature 1e10 and more): where the line search
+fails there, or the iterations run out, with its best point within CLOSE_TOL, Newton from that
+point decides, and only its verified point is taken (24 of 765 solves on the 36 fixed fronts of
+the reference study had failed so with LAPACK, 133 of 754 with dense.py's loops; 14 of 750 fail
+now, 83 of them CLOSE). It never
 decides that a problem is infeasible itself: on the elastic NLP its verified optimum is the
 least relaxation of the rows, which decides a node's feasibility as Ipopt's would (problem.py).
 

@@ -182,7 +182,9 @@ class ActiveSetNewton:
         primal point z0, put exactly on its active set by Newton where that verifies; else the
         interior point's own optimum (on_active_set False: the caller checks it, as
         SizingProblem._interior_from does its first- and second-order conditions); None where
-        it does not converge (then solve with Ipopt)."""
+        it does not converge (then solve with Ipopt). Where it stalls short of its tolerance
+        within CLOSE_TOL (interior_kernels.CLOSE), Newton's verified point from its best one, or
+        None: its own is not taken then."""
         t0 = time.perf_counter()
         if len(z0) != self.n or len(lbg) != self.m or len(p) != self._n_p:
             return None
