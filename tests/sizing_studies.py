@@ -14,8 +14,14 @@ ROUTE = ROOT / "studies" / "kiost_route.toml"  # the reference study along a rou
 
 
 @functools.lru_cache(maxsize=None)
-def reference_data() -> dict:
+def _reference_parsed() -> dict:
     return tomllib.loads(REFERENCE.read_text())
+
+
+def reference_data() -> dict:
+    """The reference study file's data, a copy of its own: a test may edit it (one that edited
+    the shared one changed every later test's reference study in its process)."""
+    return copy.deepcopy(_reference_parsed())
 
 
 def reference() -> Study:
