@@ -98,7 +98,8 @@ def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolutio
     took 105 to prove so), and the elastic problem decides that sooner. Where the elastic problem
     finds the node feasible after all, the solve runs again from the same start without the
     limit: the same solve, and the same result, as had it not been limited. Other cold solves
-    (enumeration's, the last resort) are not limited.
+    (enumeration's, the last resort) are not limited. A region's cold root goes to the compiled
+    interior point first (SizingProblem.solve's `interior`), then to that limited Ipopt solve.
 
     elastic_first (a child of branch-and-bound, from its parent; with Newton on): where Newton
     does not verify the child's optimum from the parent's, the elastic problem is solved first:
@@ -131,7 +132,7 @@ def solve_node(problem: SizingProblem, record: IntegerOptimum, start: NLPSolutio
         tried = True
     limited = (start is not None or limit) and not kw.get("elastic")
     sol = record.record(problem.solve(start=start, hot=not tried, max_iter=WARM_ITERATIONS if limited else None,
-                                      **kw))
+                                      interior=limit and start is None, **kw))
     if limited and sol.status == ITERATION_LIMIT:
         check = check or record.record(problem.solve(start=start, hot=False, **{**kw, "elastic": True}))
         if not thorough and _relaxation_needed(problem, check):

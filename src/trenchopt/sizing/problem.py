@@ -474,7 +474,7 @@ class SizingProblem:
     def solve(self, weights: Mapping[str, float], *, fixed=None, box=None, eps: Mapping[str, float] | None = None,
               params: np.ndarray | None = None, start: NLPSolution | None = None,
               elastic: bool | Sequence[int] = False, hot: bool = True, sliver: bool = False,
-              max_iter: int | None = None) -> NLPSolution:
+              max_iter: int | None = None, interior: bool = False) -> NLPSolution:
         """Minimise sum(weights[k]*J_k/scale_k) subject to the rows and J_k <= eps[k].
 
         elastic: minimise instead the sum of the scaled violations of the rows (all, or the rows
@@ -484,7 +484,10 @@ class SizingProblem:
         epsilon bound a hair above it (a lexicographic polish): the compiled interior point, then
         Ipopt with the warm-start settings (about 10 iterations instead of 30 in the thin
         feasible set), not Newton first.
-        max_iter: Ipopt's iteration limit for this solve, if not its default (IPOPT's)."""
+        max_iter: Ipopt's iteration limit for this solve, if not its default (IPOPT's).
+        interior: a cold solve (no start) goes to the compiled interior point first, from the
+        study's start in the bounds (an interval of R's root in branch-and-bound), then Ipopt
+        as before where it does not verify."""
         p = self.p0 if params is None else params
         lbz, ubz = self.bounds(fixed, box, p)
         is_elastic = elastic is not False
@@ -536,6 +539,17 @@ class SizingProblem:
             interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0, evaluated_elastic, elastic=True)
             if interior is not None:
                 return interior
+        # an interval of R's cold root (branch-and-bound's, `interior`): the compiled interior
+        # point from the study's start in the interval, as Ipopt's cold solve starts. On 120
+        # random-family members optimize's optima were the same to 5e-9 in mass, at the same
+        # (m, n) each, in 4.9 s against 11.2 s; the 105 reference fronts' masses the same to
+        # 1e-8 (Ipopt solves 743 -> 413), and the random family's 88 fronts with m and n fixed
+        # too, but one point 7.5e-8 lighter. Not for enumeration's roots, the reference that
+        # branch-and-bound is tested against, which stay Ipopt's
+        if interior and start is None and not is_elastic and self.newton and not sliver:
+            found = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0, evaluated)
+            if found is not None:
+                return found
         if warm:
             lam_x0 = start.lam_x
             if start.held is not None:
