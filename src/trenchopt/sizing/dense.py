@@ -159,7 +159,9 @@ def svd(A):
     A's null space); s not a number where the decomposition does not converge. One-sided Jacobi
     on A, or on A' where A is wide; there V's last n - m columns complete A's right singular
     vectors by Householder reflections, so that A V is rounding of A's size in them (the columns
-    that Jacobi leaves short are rounding only to NEGLIGIBLE of A)."""
+    that Jacobi leaves short are rounding only to NEGLIGIBLE of A). Singular values below
+    NEGLIGIBLE of A's Frobenius norm are resolved no further: their columns of U (tall A) or V
+    (wide A) are not singular vectors, which no caller's rank threshold reaches."""
     m, n = A.shape
     if m >= n:
         W, s, V = _jacobi(A)
@@ -246,7 +248,10 @@ def _complement(Y):
 def lstsq(A, b, rcond):
     """(True, x): the least-squares solution of A x = b of least norm, singular values at most
     `rcond` of the largest taken as zero (LAPACK's gelsd's rule); (False, x) where A or b is not
-    finite or the decomposition does not converge."""
+    finite or the decomposition does not converge. rcond must be above svd's resolution,
+    NEGLIGIBLE of A's Frobenius norm against the largest singular value (the callers' 1e-12 is,
+    below some 100 columns): singular values under it are rounding, their vectors not singular
+    vectors."""
     n = A.shape[1]
     x = np.zeros(n)
     if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):

@@ -536,9 +536,9 @@ class SizingProblem:
         # from a made-up one (the drums across R: no solution, as for a regular solve)
         if (is_elastic and elastic is True and start is not None and start.success and not start.elastic
                 and self.newton and not sliver):
-            interior = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0, evaluated_elastic, elastic=True)
-            if interior is not None:
-                return interior
+            found = self._interior_from(x0, lbz, ubz, lbg, ubg, args["p"], t0, evaluated_elastic, elastic=True)
+            if found is not None:
+                return found
         # an interval of R's cold root (branch-and-bound's, `interior`): the compiled interior
         # point from the study's start in the interval, as Ipopt's cold solve starts. On 120
         # random-family members optimize's optima were the same to 5e-9 in mass, at the same
