@@ -86,11 +86,12 @@ def test_cholesky_is_lapacks_and_refuses_what_is_not_positive_definite():
 
 
 def test_products_are_numpys():
-    """mat_vec, mat_t_vec, dot and congruence (Z' M Z) equal numpy's products to 1e-13."""
+    """mat_vec, mat_t_vec, dot, mat_mat and congruence (Z' M Z) equal numpy's products to 1e-13."""
     rng = np.random.default_rng(9)
     for n, k in ((1, 1), (5, 2), (9, 9), (14, 6)):
         M, Z, x = rng.standard_normal((n, n)), rng.standard_normal((n, k)), rng.standard_normal(n)
         assert np.allclose(dense.congruence(Z, M), Z.T @ M @ Z, rtol=0, atol=1e-13 * n * n)
+        assert np.allclose(dense.mat_mat(M, Z), M @ Z, rtol=0, atol=1e-13 * n)
         assert np.allclose(dense.mat_vec(M, x), M @ x, rtol=0, atol=1e-13 * n)
         assert np.allclose(dense.mat_t_vec(Z, x), Z.T @ x, rtol=0, atol=1e-13 * n)
         assert abs(dense.dot(x, M[0]) - x @ M[0]) <= 1e-13 * n

@@ -7,7 +7,8 @@ through OpenBLAS's general code, whose instructions a front's Python in between 
 the caches. Measured on the 50-point front with m and n fixed: its 313 re-solves took 7 ms
 replayed back to back and 21 ms inside the front, 22 ms replayed with the caches flushed before
 each. These loops are the textbook algorithms, at the same decisions: LU with partial pivoting
-(fails at a zero pivot, as LAPACK's getrf), Cholesky (fails at a pivot not above zero, as
+(fails at a pivot at most its caller's threshold of the largest entry, where LAPACK's getrf
+fails at an exact zero only: kkt_kernels.linear_step says why), Cholesky (fails at a pivot not above zero, as
 potrf), and one-sided Jacobi for the singular value decomposition (Hestenes), whose singular
 values are accurate to the last bits where LAPACK's bidiagonal methods are too, and whose
 right singular vectors give the null space and the least-squares solutions (lstsq: singular
@@ -60,24 +61,22 @@ def dot(a, b) -> float:
 
 
 @njit(cache=True)
+def mat_mat(A, B):
+    """A @ B (a zero entry of A skips its row of B: Z is mostly the identity's columns)."""
+    out = np.zeros((A.shape[0], B.shape[1]))
+    for i in range(A.shape[0]):
+        for p in range(A.shape[1]):
+            a = A[i, p]
+            if a != 0.0:
+                for j in range(B.shape[1]):
+                    out[i, j] += a * B[p, j]
+    return out
+
+
+@njit(cache=True)
 def congruence(Z, M):
     """Z.T @ M @ Z."""
-    n, k = Z.shape
-    MZ = np.zeros((n, k))
-    for i in range(n):
-        for p in range(n):
-            m = M[i, p]
-            if m != 0.0:
-                for j in range(k):
-                    MZ[i, j] += m * Z[p, j]
-    out = np.zeros((k, k))
-    for i in range(n):
-        for a in range(k):
-            z = Z[i, a]
-            if z != 0.0:
-                for b in range(k):
-                    out[a, b] += z * MZ[i, b]
-    return out
+    return mat_mat(np.ascontiguousarray(Z.T), mat_mat(M, Z))
 
 
 @njit(cache=True)
@@ -171,7 +170,7 @@ def svd(A):
                 U[:, j] = W[:, j] / s[j]
         return U, s, V
     W, s, U = _jacobi(np.ascontiguousarray(A.T))  # A' U = W: A = U W', V's first columns W / s
-    rank, floor = 0, NEGLIGIBLE * np.sqrt(dot(A.ravel(), A.ravel()))  # columns past it left as they were
+    rank, floor = 0, _negligible(A)  # Jacobi left the columns below it as they were
     while rank < m and s[rank] > floor:
         rank += 1
     V = np.zeros((n, n))
@@ -187,7 +186,7 @@ def _jacobi(A):
     largest first; s not a number where the sweeps do not converge."""
     m, n = A.shape
     W, V = A.copy(), np.eye(n)
-    floor = NEGLIGIBLE ** 2 * dot(A.ravel(), A.ravel())  # a negligible column's squared length
+    floor = _negligible(A) ** 2  # a negligible column's squared length
     orthogonal = np.sqrt(m) * EPS  # |a.b| below this of |a| |b|: orthogonal (LAPACK's gesvj)
     for _ in range(JACOBI_SWEEPS):
         rotated = False
@@ -218,6 +217,16 @@ def _jacobi(A):
             order = np.argsort(-lengths, kind="mergesort")
             return np.ascontiguousarray(W[:, order]), lengths[order], np.ascontiguousarray(V[:, order])
     return W, np.full(n, np.nan), V
+
+
+@njit(cache=True)
+def _negligible(A) -> float:
+    """A column's length below which it is rounding: NEGLIGIBLE of A's Frobenius norm."""
+    total = 0.0
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            total += A[i, j] * A[i, j]
+    return NEGLIGIBLE * np.sqrt(total)
 
 
 @njit(cache=True)

@@ -201,9 +201,9 @@ class ActiveSetNewton:
         if found not in (kernels.FOUND, interior_kernels.CLOSE):
             return None
         exact = self._solve(z, lam_g, lam_x, *arrays, t0)
-        if exact is None and found == interior_kernels.CLOSE:
-            return None  # stalled short of its tolerance: only Newton's verified point is taken
         if exact is None:
+            if found == interior_kernels.CLOSE:
+                return None  # stalled short of its tolerance: only Newton's verified point is taken
             return NewtonResult(z, lam_g, lam_x, self.evaluate(z, arrays[-1], lam_g)[0], iterations,
                                 time.perf_counter() - t0, on_active_set=False)
         exact.iterations += iterations
